@@ -1,0 +1,167 @@
+"""SkeletonNormalizer: the translation- and scale-invariant features H(ST), paper Sec. 3.2."""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.base import BaseEstimator, TransformerMixin
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from ._skeleton import Skeleton, get_skeleton
+from ._validation import split_skeleton_rows
+
+__all__ = ["SkeletonNormalizer", "bone_directions"]
+
+
+def bone_directions(positions, skeleton):
+    """Unit vectors ``r_j = (x_j - x_{j_o}) / ||x_j - x_{j_o}||`` for every non-root joint.
+
+    Parameters
+    ----------
+    positions : ndarray of shape (n, J, 3)
+    skeleton : str or Skeleton
+
+    Returns
+    -------
+    directions : ndarray of shape (n, J - 1, 3)
+        A zero-length bone gives the zero vector, never NaN.
+    """
+    sk = get_skeleton(skeleton)
+    bones = sk.bones
+    vec = positions[:, bones] - positions[:, sk.parent_index[bones]]
+    norm = np.sqrt(np.sum(vec * vec, axis=-1, keepdims=True))
+    # Bones shorter than this carry no direction (coincident joints, float noise).
+    tiny = np.finfo(np.float64).tiny / np.finfo(np.float64).eps
+    return np.divide(vec, norm, out=np.zeros_like(vec), where=norm > tiny)
+
+
+class SkeletonNormalizer(TransformerMixin, BaseEstimator):
+    """Normalised skeleton coordinates H(ST) (Shen et al. 2012, Sec. 3.2).
+
+    Each non-root joint ``j`` becomes the unit vector from its parent,
+    :math:`r_j = (\\hat x_j - \\hat x_{j_o}) / \\|\\hat x_j - \\hat x_{j_o}\\|_2`,
+    which removes global translation, body size and bone-length differences;
+    the per-joint confidences :math:`c_j` follow. The root (``r_1 = 0``) is
+    dropped. Reference skeletons appended to a row (as a regression cascade
+    does, Eq. 9) get their own unit vectors after the first skeleton's.
+
+    Parameters
+    ----------
+    skeleton : str or Skeleton, default="kinect20"
+        The skeleton layout of the input rows.
+    include_confidence : bool, default=True
+        Append the confidences of the first skeleton (ones for a 60-column
+        input, which means "all joints tracked").
+
+    Attributes
+    ----------
+    skeleton_ : Skeleton
+        The resolved skeleton.
+    n_features_in_ : int
+        Number of input columns seen in :meth:`fit`.
+    n_references_ : int
+        Reference skeletons per row seen in :meth:`fit`.
+    feature_names_in_ : ndarray of shape (n_features_in_,)
+        Input column names, when ``X`` had string column names.
+
+    See Also
+    --------
+    skeleton_scale : The robust scale :math:`\\lambda(ST)` (Eq. 1-2).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skpose import KINECT20, SkeletonNormalizer, flatten_skeleton
+    >>> X = flatten_skeleton(KINECT20.template[None], np.ones((1, 20)))
+    >>> H = SkeletonNormalizer().fit_transform(X)
+    >>> H.shape
+    (1, 77)
+    >>> SkeletonNormalizer().fit(X).get_feature_names_out()[[18, 57]].tolist()
+    ['HandLeft_dx', 'HipCenter_conf']
+    >>> np.allclose(SkeletonNormalizer().fit_transform(2 * X[:, :60] + 1)[:, :57], H[:, :57])
+    True
+    """
+
+    _parameter_constraints = {
+        "skeleton": [str, Skeleton],
+        "include_confidence": ["boolean"],
+    }
+
+    def __init__(self, skeleton="kinect20", include_confidence=True):
+        self.skeleton = skeleton
+        self.include_confidence = include_confidence
+
+    def _validate_rows(self, X, reset):
+        X = validate_data(self, X, reset=reset, dtype=np.float64)
+        return split_skeleton_rows(X, self.skeleton_, allow_references=True)
+
+    def fit(self, X, y=None):
+        """Check the column layout of ``X``.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_columns)
+            Skeleton rows: ``3 J`` or ``4 J`` columns, optionally followed by
+            reference skeletons of ``3 J`` columns.
+        y : None
+            Ignored.
+
+        Returns
+        -------
+        self : SkeletonNormalizer
+        """
+        self._validate_params()
+        self.skeleton_ = get_skeleton(self.skeleton)
+        rows = self._validate_rows(X, reset=True)
+        self.n_references_ = len(rows.references)
+        return self
+
+    def transform(self, X):
+        """Compute H(ST) for each row.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features_in_)
+
+        Returns
+        -------
+        H : ndarray of shape (n_samples, n_features_out)
+            ``3 (J - 1)`` direction columns per skeleton in the row, then ``J``
+            confidence columns if ``include_confidence``.
+        """
+        check_is_fitted(self)
+        rows = self._validate_rows(X, reset=False)
+        return self._features(rows)
+
+    def _features(self, rows):
+        n = rows.positions.shape[0]
+        blocks = [bone_directions(p, self.skeleton_).reshape(n, -1) for p in (rows.positions, *rows.references)]
+        if self.include_confidence:
+            blocks.append(np.asarray(rows.confidences, dtype=np.float64))
+        return np.hstack(blocks)
+
+    def get_feature_names_out(self, input_features=None):
+        """Readable output names such as ``"ElbowLeft_dx"`` and ``"HandRight_conf"``.
+
+        Parameters
+        ----------
+        input_features : None
+            Ignored (the names come from the skeleton).
+
+        Returns
+        -------
+        names : ndarray of str
+        """
+        check_is_fitted(self)
+        sk = self.skeleton_
+        names = []
+        for k in range(1 + self.n_references_):
+            prefix = "" if k == 0 else f"ref{k}_"
+            names += [f"{prefix}{sk.joint_names[j]}_d{a}" for j in sk.bones for a in "xyz"]
+        if self.include_confidence:
+            names += [f"{name}_conf" for name in sk.joint_names]
+        return np.asarray(names, dtype=object)
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.transformer_tags.preserves_dtype = ["float64"]
+        return tags

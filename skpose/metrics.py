@@ -1,0 +1,202 @@
+"""Error metrics of the paper (Sec. 4.1.1 and 4.2.1) and scikit-learn scorers for them.
+
+All skeleton metrics take ``(n_frames, 3 J)`` rows (extra confidence columns
+of a ``4 J`` row are ignored) or ``(n_frames, J, 3)`` arrays, in metres.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.metrics import make_scorer
+
+from ._skeleton import get_skeleton
+from ._validation import check_groups, check_positions, sequence_indices
+
+__all__ = [
+    "sum_joint_errors",
+    "mean_sum_joint_error",
+    "per_joint_error",
+    "mean_per_joint_position_error",
+    "tag_rms_error",
+    "bone_length_cv",
+    "msje_scorer",
+    "mpjpe_scorer",
+    "tag_rms_scorer",
+]
+
+
+def _pair(y_true, y_pred, skeleton):
+    a = check_positions(y_true, skeleton, name="y_true")
+    b = check_positions(y_pred, skeleton, name="y_pred")
+    if a.shape != b.shape:
+        raise ValueError(f"y_true has {a.shape[0]} frames but y_pred has {b.shape[0]}.")
+    if a.shape[0] == 0:
+        raise ValueError("Found empty input: at least one frame is needed.")
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        raise ValueError("y_true and y_pred must not contain NaN or infinite positions.")
+    return a, b
+
+
+def _weighted_mean(values, sample_weight):
+    if sample_weight is None:
+        return float(np.mean(values))
+    w = np.asarray(sample_weight, dtype=np.float64)
+    if w.shape != values.shape:
+        raise ValueError(f"sample_weight has shape {w.shape}; expected {values.shape}.")
+    return float(np.average(values, weights=w))
+
+
+def per_joint_error(y_true, y_pred, *, skeleton="kinect20"):
+    """Euclidean error of every joint in every frame.
+
+    Parameters
+    ----------
+    y_true, y_pred : array-like of shape (n_frames, 3 J) or (n_frames, J, 3)
+    skeleton : str or Skeleton, default="kinect20"
+
+    Returns
+    -------
+    errors : ndarray of shape (n_frames, J)
+        :math:`\\|z_j - x_j\\|_2` in metres.
+    """
+    a, b = _pair(y_true, y_pred, skeleton)
+    return np.sqrt(np.sum((a - b) ** 2, axis=-1))
+
+
+def sum_joint_errors(y_true, y_pred, *, skeleton="kinect20"):
+    """Per-frame sum of joint errors, sJE (paper Sec. 4.1.1).
+
+    :math:`\\varepsilon = \\sum_j \\|z_j - x_j\\|_2`.
+
+    Parameters
+    ----------
+    y_true, y_pred : array-like of shape (n_frames, 3 J) or (n_frames, J, 3)
+    skeleton : str or Skeleton, default="kinect20"
+
+    Returns
+    -------
+    sje : ndarray of shape (n_frames,)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skpose.metrics import sum_joint_errors
+    >>> gt = np.zeros((1, 60)); ct = gt.copy(); ct[0, 0] = 0.3
+    >>> sum_joint_errors(gt, ct)
+    array([0.3])
+    """
+    return per_joint_error(y_true, y_pred, skeleton=skeleton).sum(axis=1)
+
+
+def mean_sum_joint_error(y_true, y_pred, *, sample_weight=None, skeleton="kinect20"):
+    """Mean sJE over frames, msJE (paper Sec. 4.1.1), in metres.
+
+    Parameters
+    ----------
+    y_true, y_pred : array-like of shape (n_frames, 3 J) or (n_frames, J, 3)
+    sample_weight : array-like of shape (n_frames,), default=None
+    skeleton : str or Skeleton, default="kinect20"
+
+    Returns
+    -------
+    msje : float
+    """
+    return _weighted_mean(sum_joint_errors(y_true, y_pred, skeleton=skeleton), sample_weight)
+
+
+def mean_per_joint_position_error(y_true, y_pred, *, sample_weight=None, skeleton="kinect20"):
+    """Mean Euclidean error over all joints and frames (MPJPE), in metres.
+
+    Equals msJE divided by the number of joints.
+
+    Parameters
+    ----------
+    y_true, y_pred : array-like of shape (n_frames, 3 J) or (n_frames, J, 3)
+    sample_weight : array-like of shape (n_frames,), default=None
+    skeleton : str or Skeleton, default="kinect20"
+
+    Returns
+    -------
+    mpjpe : float
+    """
+    errors = per_joint_error(y_true, y_pred, skeleton=skeleton)
+    return _weighted_mean(errors.mean(axis=1), sample_weight)
+
+
+def tag_rms_error(y_true, y_pred, *, sample_weight=None):
+    """Root-mean-square tag error (paper Sec. 4.2.1).
+
+    :math:`\\sqrt{\\sum_i (\\hat\\Upsilon_i - \\Upsilon_i)^2 / m}`.
+
+    Parameters
+    ----------
+    y_true, y_pred : array-like of shape (n_frames,)
+    sample_weight : array-like of shape (n_frames,), default=None
+
+    Returns
+    -------
+    rms : float
+
+    Examples
+    --------
+    >>> from skpose.metrics import tag_rms_error
+    >>> tag_rms_error([0.0, 0.5, 1.0], [0.1, 0.5, 0.9])
+    0.0816...
+    """
+    a = np.asarray(y_true, dtype=np.float64).ravel()
+    b = np.asarray(y_pred, dtype=np.float64).ravel()
+    if a.shape != b.shape:
+        raise ValueError(f"y_true has {a.size} tags but y_pred has {b.size}.")
+    if a.size == 0:
+        raise ValueError("Found empty input: at least one tag is needed.")
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        raise ValueError("Tags must not contain NaN or infinite values.")
+    return float(np.sqrt(_weighted_mean((a - b) ** 2, sample_weight)))
+
+
+def bone_length_cv(X, groups=None, *, skeleton="kinect20", average=True):
+    """Coefficient of variation of bone lengths within each sequence.
+
+    A real body's bones keep their length; a tracker's estimates do not. For
+    each sequence and bone this is ``std(length) / mean(length)`` over frames.
+
+    Parameters
+    ----------
+    X : array-like of shape (n_frames, 3 J), (n_frames, 4 J) or (n_frames, J, 3)
+    groups : array-like of shape (n_frames,), default=None
+        Sequence id of each row; ``None`` means one sequence.
+    skeleton : str or Skeleton, default="kinect20"
+    average : bool, default=True
+        Return the mean over bones and sequences instead of the full table.
+
+    Returns
+    -------
+    cv : float or ndarray of shape (n_sequences, J - 1)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skpose import KINECT20
+    >>> from skpose.metrics import bone_length_cv
+    >>> frames = np.stack([KINECT20.template, 1.1 * KINECT20.template])
+    >>> round(bone_length_cv(frames), 4)
+    0.0476
+    """
+    sk = get_skeleton(skeleton)
+    pos = check_positions(X, sk, name="X")
+    if pos.shape[0] == 0:
+        raise ValueError("Found empty input: at least one frame is needed.")
+    g = check_groups(groups, pos.shape[0])
+    lengths = np.linalg.norm(pos[:, sk.bones] - pos[:, sk.parent_index[sk.bones]], axis=-1)
+    table = []
+    for rows in sequence_indices(g):
+        seq = lengths[rows]
+        mean = seq.mean(axis=0)
+        table.append(np.divide(seq.std(axis=0), mean, out=np.zeros_like(mean), where=mean > 0))
+    table = np.array(table)
+    return float(table.mean()) if average else table
+
+
+msje_scorer = make_scorer(mean_sum_joint_error, greater_is_better=False)
+mpjpe_scorer = make_scorer(mean_per_joint_position_error, greater_is_better=False)
+tag_rms_scorer = make_scorer(tag_rms_error, greater_is_better=False)
