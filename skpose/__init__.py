@@ -24,7 +24,7 @@ from ._normalizer import SkeletonNormalizer, bone_directions
 from ._scale import skeleton_scale
 from ._skeleton import KINECT20, Skeleton, get_skeleton, register_skeleton
 from ._validation import flatten_skeleton, unflatten_skeleton
-from . import metrics
+from . import datasets, metrics
 
 __version__ = "0.1.0"
 
@@ -33,6 +33,7 @@ __all__ = [
     "Skeleton",
     "SkeletonNormalizer",
     "bone_directions",
+    "datasets",
     "flatten_skeleton",
     "get_skeleton",
     "metrics",

@@ -1,0 +1,3 @@
+"""Procedural action generator, Kinect v1 error simulator and paper splits."""
+
+__all__ = []

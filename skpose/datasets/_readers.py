@@ -1,0 +1,3 @@
+"""Readers for real skeleton and motion-capture recordings."""
+
+__all__ = []
