@@ -20,19 +20,36 @@ Data convention
 See ``docs/data-format.rst`` for the full description.
 """
 
+from ._candidates import Candidates, candidates
+from ._cascade import CascadeRegressor
+from ._forest import OffsetForestRegressor
+from ._leaves import LeafTable
+from ._nearest import NearestExemplarRegressor
 from ._normalizer import SkeletonNormalizer, bone_directions
+from ._offset import OffsetRegressor
+from ._temporal import SmootherStream, TemporalSmoother
 from ._scale import skeleton_scale
 from ._skeleton import KINECT20, Skeleton, get_skeleton, register_skeleton
 from ._validation import flatten_skeleton, unflatten_skeleton
-from . import datasets, metrics
+from . import baselines, datasets, metrics
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "Candidates",
+    "CascadeRegressor",
     "KINECT20",
+    "LeafTable",
+    "NearestExemplarRegressor",
+    "OffsetForestRegressor",
+    "OffsetRegressor",
+    "SmootherStream",
+    "TemporalSmoother",
     "Skeleton",
     "SkeletonNormalizer",
+    "baselines",
     "bone_directions",
+    "candidates",
     "datasets",
     "flatten_skeleton",
     "get_skeleton",

@@ -6,6 +6,7 @@ import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from ._reduce import row_sum
 from ._skeleton import Skeleton, get_skeleton
 from ._validation import split_skeleton_rows
 
@@ -28,7 +29,7 @@ def bone_directions(positions, skeleton):
     sk = get_skeleton(skeleton)
     bones = sk.bones
     vec = positions[:, bones] - positions[:, sk.parent_index[bones]]
-    norm = np.sqrt(np.sum(vec * vec, axis=-1, keepdims=True))
+    norm = np.sqrt(row_sum(vec * vec))[..., None]
     # Bones shorter than this carry no direction (coincident joints, float noise).
     tiny = np.finfo(np.float64).tiny / np.finfo(np.float64).eps
     return np.divide(vec, norm, out=np.zeros_like(vec), where=norm > tiny)

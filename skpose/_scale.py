@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._reduce import row_mean, row_sum
 from ._skeleton import get_skeleton
 from ._validation import check_positions
 
@@ -15,19 +16,19 @@ def scale_from_positions(positions, skeleton, method="paper"):
     sk = get_skeleton(skeleton)
     stable = sk.stable_indices
     parents = sk.parent_index[stable]
-    lengths = np.sqrt(np.sum((positions[:, stable] - positions[:, parents]) ** 2, axis=-1))
+    lengths = np.sqrt(row_sum((positions[:, stable] - positions[:, parents]) ** 2))
     # lambda(j, j_o): ratio of each stable bone to its template length.
-    ratios = lengths / sk.template_bone_lengths[stable - 1]
+    ratios = np.ascontiguousarray(lengths / sk.template_bone_lengths[stable - 1])
     if method == "median":
         return np.median(ratios, axis=1)
     if method != "paper":
         raise ValueError(f"method must be 'paper' or 'median', got {method!r}.")
-    mean = ratios.mean(axis=1, keepdims=True)
+    mean = row_mean(ratios)[:, None]
     # th = 3 * population standard deviation of the ratios (Eq. 2).
-    th = 3.0 * np.sqrt(np.mean((ratios - mean) ** 2, axis=1, keepdims=True))
+    th = 3.0 * np.sqrt(row_mean((ratios - mean) ** 2))[:, None]
     keep = np.abs(ratios - mean) <= th
-    n_keep = keep.sum(axis=1)
-    robust = np.where(keep, ratios, 0.0).sum(axis=1) / np.maximum(n_keep, 1)
+    n_keep = row_sum(keep.astype(np.intp))
+    robust = row_sum(np.where(keep, ratios, 0.0)) / np.maximum(n_keep, 1)
     fallback = (n_keep == 0) | (th[:, 0] == 0)
     return np.where(fallback, mean[:, 0], robust)
 

@@ -20,6 +20,7 @@ import joblib
 import numpy as np
 import pytest
 from sklearn.base import BaseEstimator, clone, is_regressor
+from sklearn.neighbors import KNeighborsRegressor
 from sklearn.pipeline import make_pipeline
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
@@ -113,14 +114,26 @@ _TRANSFORMER = _ANY | {
 _REGRESSOR = _ANY | {
     "check_regressors_train", "check_regressor_data_not_an_array",
     "check_regressors_no_decision_function", "check_supervised_y_2d",
-    "check_supervised_y_no_nan", "check_regressors_int", "check_regressor_multioutput",
-    "check_requires_y_none", "check_dataframe_column_names_consistency",
+    "check_regressors_int", "check_regressor_multioutput",
+    "check_dataframe_column_names_consistency",
 }
 
 # Every expected failure, listed next to its estimator (reasons from SKELETON_ROW_CHECKS,
 # plus estimator-specific ones given inline).
 EXPECTED_FAILED_CHECKS: dict[str, dict[str, str]] = {
     "SkeletonNormalizer": {c: _reason(c) for c in _TRANSFORMER},
+    "OffsetRegressor": {c: _reason(c) for c in _REGRESSOR},
+    "OffsetForestRegressor": {c: _reason(c) for c in _REGRESSOR},
+    "NearestExemplarRegressor": {c: _reason(c) for c in _REGRESSOR},
+    "CascadeRegressor": {c: _reason(c) for c in _REGRESSOR},
+    "TemporalSmoother": {
+        **{c: _reason(c) for c in _REGRESSOR},
+        "check_non_transformer_estimators_n_iter": (
+            "max_iter caps the per-frame minimiser at predict time; fit runs no iterations "
+            "to report in n_iter_ (and the check fits on synthetic X)"
+        ),
+    },
+    # LogisticLinkRegressor takes any numeric X: no expected failures.
 }
 
 
@@ -137,9 +150,22 @@ def public_estimators():
     return [found[k] for k in sorted(found)]
 
 
+# Non-default parameters for the checks, each with its reason.
+CHECK_PARAMS = {
+    # sklearn's check targets are arbitrary reals; tags live in (0, 1) by default.
+    "LogisticLinkRegressor": lambda: {"bounds": None},
+    # the default regressor/estimator is an unseeded forest; checks need determinism
+    "OffsetRegressor": lambda: {
+        "regressor": make_pipeline(skpose.SkeletonNormalizer(), KNeighborsRegressor(3))
+    },
+    "CascadeRegressor": lambda: {"estimator": skpose.OffsetForestRegressor()},
+    "TemporalSmoother": lambda: {"estimator": skpose.OffsetForestRegressor()},
+}
+
+
 def fast_instance(cls):
-    """Default-constructed estimator, shrunk so the checks run quickly."""
-    est = cls()
+    """Estimator for the checks: defaults, shrunk so the checks run quickly."""
+    est = cls(**CHECK_PARAMS.get(cls.__name__, dict)())
     small = {"n_estimators": 5, "random_state": 0, "max_iter": 50}
     params = est.get_params(deep=True)
     for key in params:  # also nested forests inside meta-estimators
@@ -165,10 +191,17 @@ def test_sklearn_compatible(estimator, check):
 
 def test_every_estimator_is_discovered():
     names = {cls.__name__ for cls in public_estimators()}
-    assert "SkeletonNormalizer" in names
+    assert {"SkeletonNormalizer", "OffsetForestRegressor", "LogisticLinkRegressor"} <= names
 
 
-@pytest.mark.parametrize("cls", public_estimators(), ids=lambda c: c.__name__)
+def takes_skeleton_rows(cls):
+    return any(k.rsplit("__", 1)[-1] == "skeleton" for k in cls().get_params(deep=True))
+
+
+SKELETON_ESTIMATORS = [cls for cls in public_estimators() if takes_skeleton_rows(cls)]
+
+
+@pytest.mark.parametrize("cls", SKELETON_ESTIMATORS, ids=lambda c: c.__name__)
 def test_synthetic_rows_are_rejected_with_a_clear_message(cls):
     """Justifies the expected failures: a 3-column X is refused, naming the layout."""
     est = fast_instance(cls)
@@ -401,6 +434,6 @@ assert not missing, f"sklearn checks mapped to twins that do not exist: {missing
 
 
 @pytest.mark.parametrize("check", sorted(SKELETON_API), ids=str)
-@pytest.mark.parametrize("cls", public_estimators(), ids=lambda c: c.__name__)
+@pytest.mark.parametrize("cls", SKELETON_ESTIMATORS, ids=lambda c: c.__name__)
 def test_skeleton_api(cls, check):
     SKELETON_API[check](fast_instance(cls))

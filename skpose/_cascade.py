@@ -1,0 +1,201 @@
+"""CascadeRegressor: the regression cascade RFRC of Eq. 7-12."""
+
+from __future__ import annotations
+
+from numbers import Integral
+
+import numpy as np
+from sklearn.base import BaseEstimator, RegressorMixin, clone
+from sklearn.model_selection import GroupKFold, KFold, check_cv
+from sklearn.utils._param_validation import HasMethods, Interval
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from ._candidates import Candidates
+from ._offset import _BaseOffsetRegressor
+from ._validation import check_groups
+
+__all__ = ["CascadeRegressor"]
+
+
+class CascadeRegressor(RegressorMixin, BaseEstimator):
+    """Cascaded offset regression, RFRC (Shen et al. 2012, Sec. 3.3.3).
+
+    Layer 0 is Eq. 7-8: :math:`CT^{(1)} = ST + \\lambda(ST) f^{(0)}(H(ST))`. Layer
+    i+1 sees :math:`(H(ST), H(CT^{(i)}))` and regresses the remaining offset
+    :math:`D^{(i)} = (GT - CT^{(i)}) / \\lambda(ST)` (Eq. 9-10), giving
+    :math:`CT^{(i+1)} = CT^{(i)} + \\lambda(ST) f^{(i)}` (Eq. 11), i.e.
+    :math:`ST + \\lambda(ST) \\sum_i f^{(i)}` (Eq. 12). Each layer's input row is
+    the skeleton row followed by the current estimate as a reference skeleton
+    (see ``docs/data-format.rst``), so any skpose offset estimator can be a layer.
+
+    A forest is nearly exact on its own training rows, so training layer i+1
+    on layer i's in-sample predictions teaches it to correct errors that test
+    data will not show. ``cv`` trains each later layer on out-of-fold
+    predictions instead (stacking); with ``groups`` the folds keep sequences
+    whole.
+
+    Parameters
+    ----------
+    estimator : skpose offset estimator, default=None
+        Cloned for every layer; ``None`` means ``OffsetForestRegressor()``.
+    n_layers : int, default=2
+        The paper's L.
+    cv : int, cross-validation generator, iterable or None, default=None
+        ``None`` trains on in-sample predictions, as the paper does. An int is
+        the number of folds: ``GroupKFold`` when ``groups`` are given, else
+        ``KFold``.
+
+    Attributes
+    ----------
+    estimators_ : list of estimators
+        The fitted layers.
+    n_features_in_ : int
+
+    Examples
+    --------
+    >>> from skpose import CascadeRegressor, OffsetForestRegressor
+    >>> from skpose.datasets import make_swings
+    >>> data = make_swings(n_sequences=4, random_state=0)
+    >>> rfrc = CascadeRegressor(OffsetForestRegressor(n_estimators=10, random_state=0), cv=2)
+    >>> rfrc.fit(data.X, data.y, groups=data.groups).predict(data.X[:2]).shape
+    (2, 60)
+    >>> [stage.shape for stage in rfrc.staged_predict(data.X[:2])]
+    [(2, 60), (2, 60)]
+    """
+
+    __metadata_request__fit = {"groups": True}
+
+    _parameter_constraints = {
+        "estimator": [HasMethods(["fit", "predict"]), None],
+        "n_layers": [Interval(Integral, 1, None, closed="left")],
+        "cv": ["cv_object", None],
+    }
+
+    def __init__(self, estimator=None, n_layers=2, *, cv=None):
+        self.estimator = estimator
+        self.n_layers = n_layers
+        self.cv = cv
+
+    def _base(self):
+        if self.estimator is None:
+            from ._forest import OffsetForestRegressor
+
+            return OffsetForestRegressor()
+        if not isinstance(self.estimator, _BaseOffsetRegressor):
+            raise TypeError(
+                "CascadeRegressor layers must be skpose offset estimators (OffsetForestRegressor, "
+                f"OffsetRegressor, NearestExemplarRegressor), got {type(self.estimator).__name__}."
+            )
+        return self.estimator
+
+    @staticmethod
+    def _layer_input(X, current):
+        return X if current is None else np.hstack([X, current])
+
+    def fit(self, X, y, groups=None):
+        """Fit the layers one after another.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, 80) or (n_samples, 60)
+        y : array-like of shape (n_samples, 60)
+        groups : array-like of shape (n_samples,), default=None
+            Sequence ids, so that out-of-fold training keeps sequences whole.
+
+        Returns
+        -------
+        self : CascadeRegressor
+        """
+        self._validate_params()
+        base = self._base()
+        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
+        if groups is not None:
+            groups = check_groups(groups, X.shape[0])
+        cv = None
+        if self.cv is not None:
+            if isinstance(self.cv, Integral):
+                cv = GroupKFold(self.cv) if groups is not None else KFold(self.cv)
+            else:
+                cv = check_cv(self.cv)
+        self.estimators_ = []
+        current = None
+        for layer in range(self.n_layers):
+            Xi = self._layer_input(X, current)
+            est = clone(base).fit(Xi, y)
+            self.estimators_.append(est)
+            if layer + 1 < self.n_layers:
+                current = est.predict(Xi) if cv is None else self._out_of_fold(base, Xi, y, groups, cv)
+        return self
+
+    @staticmethod
+    def _out_of_fold(base, X, y, groups, cv):
+        # A plain loop rather than cross_val_predict: it must work the same with
+        # metadata routing on or off, and groups here are ours, not routed.
+        out = np.full(y.shape, np.nan)
+        for train, test in cv.split(X, y, groups):
+            out[test] = clone(base).fit(X[train], y[train]).predict(X[test])
+        if np.isnan(out).any():
+            raise ValueError("cv must be a partition: every row needs an out-of-fold prediction.")
+        return out
+
+    def _run(self, X, layers):
+        current = None
+        for est in layers:
+            current = est.predict(self._layer_input(X, current))
+            yield current
+
+    def staged_predict(self, X):
+        """Yield :math:`CT^{(1)}, ..., CT^{(L)}` (Eq. 11).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features_in_)
+
+        Yields
+        ------
+        y_pred : ndarray of shape (n_samples, 60)
+        """
+        check_is_fitted(self)
+        X = validate_data(self, X, reset=False, dtype=np.float64)
+        yield from self._run(X, self.estimators_)
+
+    def predict(self, X):
+        """The cascade's output :math:`CT^{(L)}` (Eq. 12).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features_in_)
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_samples, 60)
+        """
+        for current in self.staged_predict(X):
+            pass
+        return current
+
+    def predict_candidates(self, X):
+        """The last layer's candidates on top of the earlier layers' output.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features_in_)
+
+        Returns
+        -------
+        values : ndarray of shape (n_samples, n_candidates, 60)
+        scale : ndarray of shape (n_samples,)
+        """
+        check_is_fitted(self)
+        X = validate_data(self, X, reset=False, dtype=np.float64)
+        current = None
+        for current in self._run(X, self.estimators_[:-1]):
+            pass
+        return Candidates(*self.estimators_[-1].predict_candidates(self._layer_input(X, current)))
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.multi_output = True
+        tags.target_tags.single_output = False
+        tags.target_tags.required = True
+        return tags

@@ -1,0 +1,151 @@
+"""OffsetForestRegressor: the paper's random forest regression of joint offsets (RFR)."""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.ensemble import RandomForestRegressor
+from sklearn.utils._param_validation import StrOptions
+
+from ._leaves import LeafTable
+from ._normalizer import SkeletonNormalizer
+from ._offset import _BaseOffsetRegressor
+from ._skeleton import Skeleton
+from ._targets import TARGETS
+
+__all__ = ["OffsetForestRegressor"]
+
+_FOREST_PARAMS = (
+    "n_estimators",
+    "criterion",
+    "max_depth",
+    "min_samples_split",
+    "min_samples_leaf",
+    "max_features",
+    "max_samples",
+    "bootstrap",
+    "n_jobs",
+    "random_state",
+)
+
+
+class OffsetForestRegressor(_BaseOffsetRegressor):
+    """Random forest regression of normalised joint offsets, RFR (Shen et al. 2012).
+
+    Learns :math:`f: H(ST) \\to D` with :math:`D = (GT - ST) / \\lambda(ST)`
+    (Sec. 3.2, Eq. 3) using scikit-learn's :class:`~sklearn.ensemble.RandomForestRegressor`
+    (squared-error splits, i.e. Eq. 4), and predicts
+    :math:`CT = ST + \\lambda(ST) f(H(ST))` (Eq. 6). Each tree's leaf mean
+    :math:`F_t(H(ST))` is a candidate; together they form the kernel density
+    :math:`P_{H(ST)}(D)` of Eq. 5, which :meth:`log_density` evaluates and
+    :class:`TemporalSmoother` optimises. The leaf means of all trees are kept
+    in one contiguous float32 table, so :meth:`predict_candidates` for many
+    frames is a single indexed read.
+
+    Parameters
+    ----------
+    n_estimators : int, default=50
+        Number of trees T.
+    criterion : {"squared_error", "friedman_mse", "absolute_error", "poisson"}, default="squared_error"
+    max_depth : int, default=None
+    min_samples_split : int or float, default=2
+    min_samples_leaf : int or float, default=5
+        The paper's leaf size :math:`\\kappa`.
+    max_features : {"sqrt", "log2"}, int, float or None, default=1.0
+    max_samples : int or float, default=None
+    bootstrap : bool, default=True
+    include_confidence : bool, default=True
+        Use the confidences :math:`c_j` as features besides the bone directions.
+    target : {"offset", "absolute", "exemplar"}, default="offset"
+        ``"absolute"`` gives the paper's RFRA baseline (hip-centred GT over
+        :math:`\\lambda(GT)`); see :class:`OffsetRegressor`.
+    skeleton : str or Skeleton, default="kinect20"
+    n_jobs : int, default=None
+        Parallel jobs for fitting the trees.
+    random_state : int, RandomState instance or None, default=None
+
+    Attributes
+    ----------
+    forest_ : RandomForestRegressor
+        The fitted forest on H(ST) features.
+    normalizer_ : SkeletonNormalizer
+    leaf_table_ : LeafTable
+        The stacked leaf means of all trees.
+    skeleton_ : Skeleton
+    n_features_in_ : int
+    feature_importances_ : ndarray of shape (n_features,)
+        Impurity importances of the H(ST) features (names from
+        ``normalizer_.get_feature_names_out()``).
+
+    See Also
+    --------
+    CascadeRegressor : RFRC, Eq. 7-12.
+    TemporalSmoother : RFRT / RFRCT, Eq. 13-15.
+
+    Examples
+    --------
+    >>> from skpose import OffsetForestRegressor
+    >>> from skpose.metrics import mean_sum_joint_error
+    >>> from skpose.datasets import make_swings
+    >>> train = make_swings(n_sequences=4, random_state=0)
+    >>> model = OffsetForestRegressor(n_estimators=10, random_state=0).fit(train.X, train.y)
+    >>> values, scale = model.predict_candidates(train.X[:3])
+    >>> values.shape, scale.shape
+    ((3, 10, 60), (3,))
+    """
+
+    _parameter_constraints = {
+        **{k: RandomForestRegressor._parameter_constraints[k] for k in _FOREST_PARAMS},
+        "include_confidence": ["boolean"],
+        "target": [StrOptions(set(TARGETS))],
+        "skeleton": [str, Skeleton],
+    }
+
+    def __init__(
+        self,
+        n_estimators=50,
+        *,
+        criterion="squared_error",
+        max_depth=None,
+        min_samples_split=2,
+        min_samples_leaf=5,
+        max_features=1.0,
+        max_samples=None,
+        bootstrap=True,
+        include_confidence=True,
+        target="offset",
+        skeleton="kinect20",
+        n_jobs=None,
+        random_state=None,
+    ):
+        self.n_estimators = n_estimators
+        self.criterion = criterion
+        self.max_depth = max_depth
+        self.min_samples_split = min_samples_split
+        self.min_samples_leaf = min_samples_leaf
+        self.max_features = max_features
+        self.max_samples = max_samples
+        self.bootstrap = bootstrap
+        self.include_confidence = include_confidence
+        self.target = target
+        self.skeleton = skeleton
+        self.n_jobs = n_jobs
+        self.random_state = random_state
+
+    def _fit_regressor(self, batch, D):
+        self.normalizer_ = SkeletonNormalizer(
+            skeleton=self.skeleton, include_confidence=self.include_confidence
+        ).fit(batch.X)
+        features = self.normalizer_._features(batch.rows)
+        params = {k: getattr(self, k) for k in _FOREST_PARAMS}
+        self.forest_ = RandomForestRegressor(**params).fit(features, D)
+        self.leaf_table_ = LeafTable(self.forest_)
+
+    def _regress(self, batch):
+        return self.leaf_table_.mean(self.normalizer_._features(batch.rows))
+
+    def _regress_candidates(self, batch):
+        return self.leaf_table_.candidates(self.normalizer_._features(batch.rows))
+
+    @property
+    def feature_importances_(self):
+        return self.forest_.feature_importances_

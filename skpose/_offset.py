@@ -1,0 +1,251 @@
+"""Offset regression: the target transform of Eq. 3 and its inverse, Eq. 6.
+
+:class:`OffsetRegressor` is a meta-estimator like scikit-learn's
+``TransformedTargetRegressor``, except that the target transform depends on
+``X``: the regressor learns :math:`D = (GT - ST) / \\lambda(ST)` and predictions
+come back as :math:`CT = ST + \\lambda(ST) f(X)`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from sklearn.base import BaseEstimator, RegressorMixin, clone
+from sklearn.ensemble import RandomForestRegressor
+from sklearn.pipeline import make_pipeline
+from sklearn.utils._param_validation import HasMethods, StrOptions
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from ._candidates import Candidates, candidate_source
+from ._density import log_kernel_density
+from ._normalizer import SkeletonNormalizer
+from ._scale import scale_from_positions
+from ._skeleton import Skeleton, get_skeleton
+from ._targets import TARGETS, check_positive_scale, decode_target, encode_target
+from ._validation import split_skeleton_rows
+
+__all__ = ["OffsetRegressor"]
+
+
+class _SkeletonInput:
+    """A validated batch: rows, the input scale and the offset reference."""
+
+    __slots__ = ("X", "rows", "scale", "reference")
+
+    def __init__(self, X, skeleton):
+        self.X = X
+        self.rows = split_skeleton_rows(X, skeleton, allow_references=True)
+        self.scale = scale_from_positions(self.rows.positions, skeleton)
+        # A cascade's later layers append their current estimate CT^(i); offsets
+        # are taken from it (Eq. 10), the scale always from ST.
+        refs = self.rows.references
+        self.reference = refs[-1] if refs else self.rows.positions
+
+    def __len__(self):
+        return self.X.shape[0]
+
+
+class _BaseOffsetRegressor(RegressorMixin, BaseEstimator):
+    """Shared fit/predict/candidates of the estimators that regress skeleton targets.
+
+    Subclasses provide the target kind and how the normalised target is regressed.
+    """
+
+    def _target_kind(self):
+        return self.target
+
+    # -- the regression of the normalised target; subclasses may specialise --
+    def _make_regressor(self):
+        raise NotImplementedError
+
+    def _fit_regressor(self, batch, D):
+        self.regressor_ = self._make_regressor().fit(batch.X, D)
+        try:
+            self._source = candidate_source(self.regressor_)
+        except TypeError:
+            self._source = None  # e.g. SVR: its prediction is its only candidate
+
+    def _regress(self, batch):
+        return self.regressor_.predict(batch.X)
+
+    def _regress_candidates(self, batch):
+        if self._source is None:
+            return np.asarray(self._regress(batch))[:, None, :]
+        values = self._source(batch.X).values
+        return values.reshape(values.shape[0], values.shape[1], -1)
+
+    # -- public API --
+    def fit(self, X, y):
+        """Fit the regressor on normalised targets.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, 80) or (n_samples, 60)
+            Input skeletons ST (see ``docs/data-format.rst``).
+        y : array-like of shape (n_samples, 60)
+            Ground-truth skeletons GT, same joint layout.
+
+        Returns
+        -------
+        self : object
+        """
+        self._validate_params()
+        sk = get_skeleton(self.skeleton)
+        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
+        batch = _SkeletonInput(X, sk)
+        if y.ndim != 2 or y.shape[1] != sk.n_position_columns:
+            raise ValueError(
+                f"y has shape {y.shape}; expected (n_samples, {sk.n_position_columns}) "
+                f"ground-truth joint positions of skeleton {sk.name!r}."
+            )
+        check_positive_scale(batch.scale, "input skeletons (X rows)")
+        truth = y.reshape(len(batch), sk.n_joints, 3)
+        D = encode_target(self._target_kind(), truth, batch.reference, batch.scale, sk)
+        self.skeleton_ = sk
+        self._fit_regressor(batch, D.reshape(len(batch), -1))
+        return self
+
+    def _batch(self, X):
+        check_is_fitted(self)
+        X = validate_data(self, X, reset=False, dtype=np.float64)
+        return _SkeletonInput(X, self.skeleton_)
+
+    def _decode(self, batch, values):
+        sk = self.skeleton_
+        n = len(batch)
+        shaped = values.reshape((n,) + values.shape[1:-1] + (sk.n_joints, 3))
+        out = decode_target(
+            self._target_kind(), shaped, batch.reference, batch.rows.positions, batch.scale
+        )
+        return out.reshape(values.shape[:-1] + (sk.n_position_columns,))
+
+    def predict(self, X):
+        """Corrected skeletons :math:`CT = ST + \\lambda(ST) f(H(ST))` (Eq. 6).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features_in_)
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_samples, 60)
+        """
+        batch = self._batch(X)
+        return self._decode(batch, np.asarray(self._regress(batch), dtype=np.float64))
+
+    def predict_candidates(self, X):
+        """Every candidate (tree leaf / neighbour) mapped to skeleton space.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features_in_)
+
+        Returns
+        -------
+        values : ndarray of shape (n_samples, n_candidates, 60)
+            :math:`ST + \\lambda(ST) F_t(H(ST))` for every candidate t.
+        scale : ndarray of shape (n_samples,)
+            :math:`\\lambda(ST)`, the factor from normalised to world units.
+        """
+        batch = self._batch(X)
+        values = np.asarray(self._regress_candidates(batch), dtype=np.float64)
+        return Candidates(self._decode(batch, values), batch.scale)
+
+    def log_density(self, X, y_candidate, bandwidth):
+        """Log of the kernel density of Eq. 5 at ``y_candidate``.
+
+        :math:`\\log P_{H(ST)}(D)` with :math:`D = (y - ST) / \\lambda(ST)`, i.e.
+        a Gaussian kernel of world-space bandwidth :math:`\\lambda(ST) h_D`
+        around every candidate, computed with log-sum-exp.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features_in_)
+        y_candidate : array-like of shape (n_samples, 60) or (n_samples, Q, 60)
+            Skeletons at which to evaluate the density of each frame.
+        bandwidth : float
+            :math:`h_D`, in normalised (template) units.
+
+        Returns
+        -------
+        log_p : ndarray of shape (n_samples,) or (n_samples, Q)
+        """
+        values, scale = self.predict_candidates(X)
+        q = np.asarray(y_candidate, dtype=np.float64)
+        if q.shape[0] != values.shape[0] or q.shape[-1] != values.shape[-1]:
+            raise ValueError(
+                f"y_candidate has shape {q.shape}; expected ({values.shape[0]}, [Q,] {values.shape[-1]})."
+            )
+        # A degenerate input skeleton has zero scale: give it unit bandwidth, not 0.
+        return log_kernel_density(q, values, np.where(scale > 0, scale, 1.0) * float(bandwidth))
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.multi_output = True
+        tags.target_tags.single_output = False
+        tags.target_tags.required = True
+        return tags
+
+
+class OffsetRegressor(_BaseOffsetRegressor):
+    """Regress skeleton offsets with any scikit-learn regressor (Eq. 3 and 6).
+
+    ``fit(X, y)`` computes :math:`D = (GT - ST) / \\lambda(ST)` (Eq. 3) and fits
+    ``regressor`` on the raw skeleton rows ``X`` — so ``regressor`` usually is a
+    Pipeline that starts with :class:`SkeletonNormalizer`. ``predict(X)`` returns
+    the corrected skeleton :math:`CT = ST + \\lambda(ST) f(X)` (Eq. 6).
+
+    Parameters
+    ----------
+    regressor : estimator, default=None
+        Multi-output regressor on skeleton rows. ``None`` means
+        ``make_pipeline(SkeletonNormalizer(), RandomForestRegressor(n_estimators=50,
+        min_samples_leaf=5))``, the paper's RFR.
+    target : {"offset", "absolute", "exemplar"}, default="offset"
+        ``"offset"`` is Eq. 3. ``"absolute"`` is the paper's RFRA: the target is
+        the hip-centred GT divided by :math:`\\lambda(GT)`; the prediction is
+        rescaled by :math:`\\lambda(ST)` and moved to the ST hip centre.
+        ``"exemplar"`` divides the hip-centred GT by :math:`\\lambda(ST)` instead
+        (the K-SYS scaling).
+    skeleton : str or Skeleton, default="kinect20"
+
+    Attributes
+    ----------
+    regressor_ : estimator
+        The fitted clone of ``regressor``.
+    skeleton_ : Skeleton
+    n_features_in_ : int
+
+    See Also
+    --------
+    OffsetForestRegressor : The paper's RFR with a leaf-value table.
+
+    Examples
+    --------
+    >>> from sklearn.neighbors import KNeighborsRegressor
+    >>> from sklearn.pipeline import make_pipeline
+    >>> from skpose import OffsetRegressor, SkeletonNormalizer
+    >>> from skpose.datasets import make_swings
+    >>> data = make_swings(n_sequences=3, random_state=0)
+    >>> model = OffsetRegressor(make_pipeline(SkeletonNormalizer(), KNeighborsRegressor(5)))
+    >>> model.fit(data.X, data.y).predict(data.X[:2]).shape
+    (2, 60)
+    """
+
+    _parameter_constraints = {
+        "regressor": [HasMethods(["fit", "predict"]), None],
+        "target": [StrOptions(set(TARGETS))],
+        "skeleton": [str, Skeleton],
+    }
+
+    def __init__(self, regressor=None, *, target="offset", skeleton="kinect20"):
+        self.regressor = regressor
+        self.target = target
+        self.skeleton = skeleton
+
+    def _make_regressor(self):
+        if self.regressor is not None:
+            return clone(self.regressor)
+        return make_pipeline(
+            SkeletonNormalizer(skeleton=self.skeleton),
+            RandomForestRegressor(n_estimators=50, min_samples_leaf=5),
+        )

@@ -1,0 +1,416 @@
+"""TemporalSmoother: the causal temporal constraint of Eq. 13-15 and 17-18 (RFRT, RFRCT)."""
+
+from __future__ import annotations
+
+import inspect
+from numbers import Integral, Real
+
+import numpy as np
+from sklearn.base import BaseEstimator, RegressorMixin, clone
+from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
+from sklearn.utils.metadata_routing import (
+    MetadataRouter,
+    MethodMapping,
+    _routing_enabled,
+    process_routing,
+)
+from sklearn.utils.validation import check_is_fitted, validate_data
+
+from ._candidates import candidate_source
+from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smooth_offline
+from ._skeleton import get_skeleton
+from ._validation import check_groups, sequence_indices
+from .metrics import mean_sum_joint_error, tag_rms_error
+
+__all__ = ["TemporalSmoother", "SmootherStream"]
+
+
+class TemporalSmoother(RegressorMixin, BaseEstimator):
+    """Temporal consistency over the candidates' density (Shen et al. 2012, Sec. 3.3.4, 3.4).
+
+    The wrapped estimator gives, for every frame i, candidates :math:`c_{i,t}`
+    (one per tree, or per neighbour) whose kernel density is Eq. 5 / Eq. 16.
+    The first frame of a sequence takes the estimator's mean prediction; every
+    later frame takes (Eq. 13-15, 17-18)
+
+    .. math::
+
+        y_i = \\arg\\min_y\\; \\alpha \\bigl(-\\log P_i(y)\\bigr)
+              + (1 - \\alpha) \\|y - y_{i-1}\\|^2,
+
+    with the kernel bandwidth :math:`\\sigma_i = \\lambda(ST_i)\\, h` in world
+    units for skeleton estimators (so that :math:`h` is the paper's
+    :math:`h_D`) and :math:`\\sigma_i = h` otherwise (tags, :math:`h_\\Upsilon`).
+    The energy is a non-convex mixture: it is minimised by majorise-minimise
+    iterations from one start when a convexity certificate holds and from every
+    candidate otherwise, and by an exact dense search for one-dimensional
+    outputs (see :mod:`skpose._energy`).
+
+    ``mode="offline"`` minimises the same energy summed over the whole
+    sequence, non-causally, by dynamic programming over the candidates followed
+    by block coordinate descent; its total energy is never above the causal
+    solution's.
+
+    Parameters
+    ----------
+    estimator : estimator, default=None
+        A model with candidates: :class:`OffsetForestRegressor` (RFRT),
+        :class:`CascadeRegressor` (RFRCT), a ``RandomForestRegressor``,
+        ``ExtraTreesRegressor`` or ``KNeighborsRegressor`` (KNNS), possibly at the
+        end of a Pipeline or inside ``FrozenEstimator``. ``None`` means
+        ``OffsetForestRegressor()``.
+    alpha : float in [0, 1], default=0.5
+        Weight of the density term; ``1 - alpha`` weighs the temporal term.
+    bandwidth : float or "auto", default="auto"
+        :math:`h` in the estimator's normalised target units (0.001-10 are all
+        handled). ``"auto"`` sets it at fit time to the root-mean-square distance
+        of the training candidates from their mean (in normalised units), the
+        width of the candidate cloud; see ``bandwidth_``. The paper's values are
+        ``h_D = 0.01`` (skeletons) and ``h_Y = 0.03`` (tags).
+    bounds : (low, high) or None, default=None
+        Box constraint on every output, e.g. ``(0, 1)`` for tags.
+    mode : {"causal", "offline"}, default="causal"
+    tol : float, default=1e-6
+        Convergence threshold of the minimiser, relative to :math:`\\sigma_i`.
+    max_iter : int, default=200
+        Iteration cap of the minimiser, per start.
+
+    Attributes
+    ----------
+    estimator_ : estimator
+        The fitted clone of ``estimator``.
+    bandwidth_ : float
+        The bandwidth used.
+    n_outputs_ : int
+    n_features_in_ : int
+
+    Notes
+    -----
+    ``groups`` (one sequence id per row) is consumed by ``fit``, ``predict`` and
+    ``score`` and requested by default for metadata routing: with
+    ``sklearn.set_config(enable_metadata_routing=True)``, ``Pipeline``,
+    ``GridSearchCV``, ``cross_validate`` pass it through, and ``scoring=None``
+    scores whole test sequences. String scorers (``scoring="r2"``) call
+    ``predict`` without groups: each test fold is then treated as one
+    sequence. Without routing, ``groups=None`` means one sequence too.
+
+    Examples
+    --------
+    >>> from skpose import OffsetForestRegressor, TemporalSmoother
+    >>> from skpose.datasets import make_swings
+    >>> data = make_swings(n_sequences=3, random_state=0)
+    >>> rfrt = TemporalSmoother(OffsetForestRegressor(n_estimators=10, random_state=0))
+    >>> rfrt.fit(data.X, data.y, groups=data.groups).predict(data.X, groups=data.groups).shape
+    (..., 60)
+    >>> stream = rfrt.stream()
+    >>> stream.update(data.X[0]).shape
+    (60,)
+    """
+
+    __metadata_request__fit = {"groups": True}
+    __metadata_request__predict = {"groups": True}
+    __metadata_request__score = {"groups": True}
+
+    _parameter_constraints = {
+        "estimator": [HasMethods(["fit", "predict"]), None],
+        "alpha": [Interval(Real, 0, 1, closed="both")],
+        "bandwidth": [Interval(Real, 0, None, closed="neither"), StrOptions({"auto"})],
+        "bounds": [tuple, None],
+        "mode": [StrOptions({"causal", "offline"})],
+        "tol": [Interval(Real, 0, None, closed="neither")],
+        "max_iter": [Interval(Integral, 1, None, closed="left")],
+    }
+
+    def __init__(
+        self, estimator=None, *, alpha=0.5, bandwidth="auto", bounds=None, mode="causal", tol=1e-6, max_iter=200
+    ):
+        self.estimator = estimator
+        self.alpha = alpha
+        self.bandwidth = bandwidth
+        self.bounds = bounds
+        self.mode = mode
+        self.tol = tol
+        self.max_iter = max_iter
+
+    def _base(self):
+        if self.estimator is not None:
+            return self.estimator
+        from ._forest import OffsetForestRegressor
+
+        return OffsetForestRegressor()
+
+    def _bounds(self):
+        if self.bounds is None:
+            return None
+        low, high = (float(v) for v in self.bounds)
+        if not low < high:
+            raise ValueError(f"bounds must be (low, high) with low < high, got {self.bounds}.")
+        return (low, high)
+
+    # ------------------------------------------------------------------ fit
+    def fit(self, X, y, groups=None, **fit_params):
+        """Fit the wrapped estimator and set the bandwidth.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+            Skeleton rows (or whatever the estimator takes).
+        y : array-like of shape (n_samples,) or (n_samples, n_outputs)
+            Ground-truth skeletons or tags.
+        groups : array-like of shape (n_samples,), default=None
+            Sequence id of each row; ``None`` means one sequence.
+        **fit_params : dict
+            Passed to the estimator's ``fit`` (routed when metadata routing is on).
+
+        Returns
+        -------
+        self : TemporalSmoother
+        """
+        self._validate_params()
+        bounds = self._bounds()
+        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
+        check_groups(groups, X.shape[0])
+        if bounds is not None and np.any((y < bounds[0]) | (y > bounds[1])):
+            raise ValueError(f"y has values outside bounds={self.bounds}.")
+        self.estimator_ = clone(self._base())
+        if _routing_enabled():
+            routed = process_routing(self, "fit", groups=groups, **fit_params)
+            params = routed.estimator.fit
+        else:
+            params = dict(fit_params)
+            if groups is not None and "groups" in inspect.signature(self.estimator_.fit).parameters:
+                params["groups"] = groups
+        self.estimator_.fit(X, y, **params)
+        self._single_output = y.ndim == 1
+        self.n_outputs_ = 1 if y.ndim == 1 else y.shape[1]
+        self._source = candidate_source(self.estimator_)
+        if self.bandwidth == "auto":
+            self.bandwidth_ = self._auto_bandwidth(X)
+        else:
+            self.bandwidth_ = float(self.bandwidth)
+        return self
+
+    def _auto_bandwidth(self, X):
+        C, scale = self._candidates(X)
+        spread = np.sqrt(np.mean(np.sum((C - mean_over_candidates(C)[:, None, :]) ** 2, axis=-1), axis=1))
+        unit = np.where(scale > 0, scale, 1.0)
+        width = float(np.median(spread / unit))
+        # A model with one candidate (or identical ones) has no cloud: fall back to
+        # a width that leaves the density term dominant but finite.
+        return width if width > 0 else 1.0
+
+    # -------------------------------------------------------------- helpers
+    def _candidates(self, X):
+        values, scale = self._source(X)
+        values = np.ascontiguousarray(values, dtype=np.float64)
+        if values.ndim == 2:
+            values = values[:, :, None]
+        return values, np.ascontiguousarray(scale, dtype=np.float64)
+
+    def _inv_s2(self, scale):
+        sigma = self.bandwidth_ * np.where(scale > 0, scale, 1.0)
+        return 1.0 / sigma**2
+
+    def _first(self, C):
+        y = mean_over_candidates(C)
+        bounds = self._bounds()
+        return y if bounds is None else np.clip(y, *bounds)
+
+    def _step(self, C, inv_s2, prev):
+        return minimize_frames(
+            C, inv_s2, prev, float(self.alpha), self._bounds(), float(self.tol), int(self.max_iter)
+        )
+
+    def _checked(self, X, groups):
+        check_is_fitted(self)
+        X = validate_data(self, X, reset=False, dtype=np.float64)
+        return X, check_groups(groups, X.shape[0])
+
+    def _causal(self, C, inv_s2, seqs):
+        """Causal optimum for every sequence, all sequences advanced in lockstep."""
+        n, _, d = C.shape
+        out = np.empty((n, d))
+        if not seqs:
+            return out
+        lengths = np.array([len(s) for s in seqs])
+        table = np.full((len(seqs), lengths.max()), -1, dtype=np.intp)
+        for k, s in enumerate(seqs):
+            table[k, : len(s)] = s
+        rows = table[:, 0]
+        out[rows] = self._first(C[rows])
+        for t in range(1, table.shape[1]):
+            live = lengths > t
+            rows, prev = table[live, t], table[live, t - 1]
+            out[rows] = self._step(C[rows], inv_s2[rows], out[prev])
+        return out
+
+    def _smooth(self, C, inv_s2, groups):
+        seqs = sequence_indices(groups)
+        out = self._causal(C, inv_s2, seqs)
+        if self.mode == "offline":
+            for rows in seqs:
+                out[rows] = smooth_offline(
+                    C[rows], inv_s2[rows], float(self.alpha), out[rows], self._bounds(),
+                    float(self.tol), int(self.max_iter),
+                )
+        return out
+
+    def _format(self, out):
+        return out[:, 0] if self._single_output else out
+
+    # ------------------------------------------------------------ public API
+    def predict(self, X, groups=None):
+        """Temporally consistent predictions, rows in input order.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        groups : array-like of shape (n_samples,), default=None
+            Sequence id of each row; rows of a sequence are in time order,
+            sequences may be interleaved. ``None`` means one sequence.
+
+        Returns
+        -------
+        y_pred : ndarray of shape (n_samples,) or (n_samples, n_outputs)
+        """
+        X, g = self._checked(X, groups)
+        if X.shape[0] == 0:
+            raise ValueError("Found array with 0 sample(s); predict needs at least one frame.")
+        C, scale = self._candidates(X)
+        return self._format(self._smooth(C, self._inv_s2(scale), g))
+
+    def sequence_energy(self, X, y, groups=None):
+        """Total energy (sum of Eq. 14/18 terms) of outputs ``y`` for each sequence.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        y : array-like of shape (n_samples,) or (n_samples, n_outputs)
+            Candidate outputs, e.g. ``predict(X, groups)``.
+        groups : array-like of shape (n_samples,), default=None
+
+        Returns
+        -------
+        energy : ndarray of shape (n_sequences,)
+            In order of first appearance of each sequence.
+        """
+        X, g = self._checked(X, groups)
+        C, scale = self._candidates(X)
+        Y = np.asarray(y, dtype=np.float64).reshape(X.shape[0], -1)
+        inv_s2 = self._inv_s2(scale)
+        return np.array(
+            [sequence_energy(Y[r], C[r], inv_s2[r], float(self.alpha)) for r in sequence_indices(g)]
+        )
+
+    def score(self, X, y, groups=None, sample_weight=None):
+        """Negated error: -msJE (metres) for skeletons, -RMS for tags.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features)
+        y : array-like of shape (n_samples,) or (n_samples, n_outputs)
+        groups : array-like of shape (n_samples,), default=None
+        sample_weight : array-like of shape (n_samples,), default=None
+
+        Returns
+        -------
+        score : float
+            Higher is better, so ``GridSearchCV(scoring=None)`` needs no scorer.
+        """
+        y_pred = self.predict(X, groups=groups)
+        y = np.asarray(y, dtype=np.float64)
+        if self._single_output:
+            return -tag_rms_error(y, y_pred, sample_weight=sample_weight)
+        sk = getattr(self.estimator_, "skeleton_", None)
+        sk = get_skeleton(sk) if sk is not None else None
+        if sk is not None and y.shape[1] == sk.n_position_columns:
+            return -mean_sum_joint_error(y, y_pred, sample_weight=sample_weight, skeleton=sk)
+        err = np.mean((y - y_pred) ** 2, axis=1)
+        return -float(np.sqrt(np.average(err, weights=sample_weight)))
+
+    def stream(self):
+        """A live-input corrector: ``update(frame) -> output`` and ``reset()``.
+
+        Returns
+        -------
+        SmootherStream
+            Gives exactly what :meth:`predict` gives for the same sequence.
+        """
+        check_is_fitted(self)
+        return SmootherStream(self)
+
+    def get_metadata_routing(self):
+        """Metadata routing: ``groups`` for this smoother, fit parameters for the estimator.
+
+        Returns
+        -------
+        routing : MetadataRouter
+        """
+        return (
+            MetadataRouter(owner=self)
+            .add_self_request(self)
+            .add(estimator=self._base(), method_mapping=MethodMapping().add(caller="fit", callee="fit"))
+        )
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.multi_output = True
+        tags.target_tags.required = True
+        return tags
+
+
+class SmootherStream:
+    """Causal, frame-by-frame use of a fitted :class:`TemporalSmoother` (mode ``"causal"``).
+
+    Parameters
+    ----------
+    smoother : TemporalSmoother
+        A fitted smoother.
+
+    Examples
+    --------
+    >>> from skpose import OffsetForestRegressor, TemporalSmoother
+    >>> from skpose.datasets import make_swings
+    >>> data = make_swings(n_sequences=2, random_state=1)
+    >>> rfrt = TemporalSmoother(OffsetForestRegressor(n_estimators=5, random_state=0))
+    >>> rfrt = rfrt.fit(data.X, data.y, groups=data.groups)
+    >>> live = rfrt.stream()
+    >>> corrected = [live.update(frame) for frame in data.X[:3]]
+    >>> live.reset()
+    """
+
+    def __init__(self, smoother):
+        if smoother.mode != "causal":
+            raise ValueError("stream() needs mode='causal'; the offline mode looks at future frames.")
+        self._smoother = smoother
+        self._prev = None
+
+    def reset(self):
+        """Start a new sequence."""
+        self._prev = None
+
+    def update(self, frame):
+        """Correct one frame given the frames seen since the last :meth:`reset`.
+
+        Parameters
+        ----------
+        frame : array-like of shape (n_features,) or (1, n_features)
+
+        Returns
+        -------
+        output : ndarray of shape (n_outputs,), or float for a single output
+        """
+        sm = self._smoother
+        row = np.asarray(frame, dtype=np.float64)
+        if row.ndim == 1:
+            row = row[None, :]
+        if row.shape[0] != 1:
+            raise ValueError(f"update() takes one frame, got {row.shape[0]} rows; use predict for batches.")
+        X = validate_data(sm, row, reset=False, dtype=np.float64)
+        C, scale = sm._candidates(X)
+        if self._prev is None:
+            y = sm._first(C)
+        else:
+            y = sm._step(C, sm._inv_s2(scale), self._prev)
+        self._prev = y
+        return float(y[0, 0]) if sm._single_output else y[0].copy()
