@@ -22,12 +22,14 @@ See ``docs/data-format.rst`` for the full description.
 
 from ._candidates import Candidates, candidates
 from ._cascade import CascadeRegressor
+from ._filters import HoltFilter, OneEuroFilter
 from ._forest import OffsetForestRegressor
 from ._leaves import LeafTable
 from ._nearest import NearestExemplarRegressor
 from ._normalizer import SkeletonNormalizer, bone_directions
 from ._offset import OffsetRegressor
-from ._temporal import SmootherStream, TemporalSmoother
+from ._causal import CausalStream
+from ._temporal import TemporalSmoother
 from ._scale import skeleton_scale
 from ._skeleton import KINECT20, Skeleton, get_skeleton, register_skeleton
 from ._validation import flatten_skeleton, unflatten_skeleton
@@ -37,13 +39,15 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Candidates",
+    "CausalStream",
     "CascadeRegressor",
+    "HoltFilter",
     "KINECT20",
     "LeafTable",
     "NearestExemplarRegressor",
     "OffsetForestRegressor",
+    "OneEuroFilter",
     "OffsetRegressor",
-    "SmootherStream",
     "TemporalSmoother",
     "Skeleton",
     "SkeletonNormalizer",

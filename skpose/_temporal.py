@@ -17,15 +17,14 @@ from sklearn.utils.metadata_routing import (
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ._candidates import candidate_source
+from ._causal import SequenceModelMixin, run_causal
 from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smooth_offline
-from ._skeleton import get_skeleton
 from ._validation import check_groups, sequence_indices
-from .metrics import mean_sum_joint_error, tag_rms_error
 
-__all__ = ["TemporalSmoother", "SmootherStream"]
+__all__ = ["TemporalSmoother"]
 
 
-class TemporalSmoother(RegressorMixin, BaseEstimator):
+class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
     """Temporal consistency over the candidates' density (Shen et al. 2012, Sec. 3.3.4, 3.4).
 
     The wrapped estimator gives, for every frame i, candidates :math:`c_{i,t}`
@@ -106,10 +105,6 @@ class TemporalSmoother(RegressorMixin, BaseEstimator):
     >>> stream.update(data.X[0]).shape
     (60,)
     """
-
-    __metadata_request__fit = {"groups": True}
-    __metadata_request__predict = {"groups": True}
-    __metadata_request__score = {"groups": True}
 
     _parameter_constraints = {
         "estimator": [HasMethods(["fit", "predict"]), None],
@@ -216,68 +211,33 @@ class TemporalSmoother(RegressorMixin, BaseEstimator):
         bounds = self._bounds()
         return y if bounds is None else np.clip(y, *bounds)
 
-    def _step(self, C, inv_s2, prev):
-        return minimize_frames(
-            C, inv_s2, prev, float(self.alpha), self._bounds(), float(self.tol), int(self.max_iter)
+    # -- the causal-model protocol of skpose._causal --
+    def _prepare(self, X):
+        C, scale = self._candidates(X)
+        return C, self._inv_s2(scale)
+
+    def _start(self, inputs):
+        y = self._first(inputs[0])
+        return y, (y,)
+
+    def _next(self, inputs, state):
+        C, inv_s2 = inputs
+        y = minimize_frames(
+            C, inv_s2, state[0], float(self.alpha), self._bounds(), float(self.tol), int(self.max_iter)
         )
+        return y, (y,)
 
-    def _checked(self, X, groups):
-        check_is_fitted(self)
-        X = validate_data(self, X, reset=False, dtype=np.float64)
-        return X, check_groups(groups, X.shape[0])
-
-    def _causal(self, C, inv_s2, seqs):
-        """Causal optimum for every sequence, all sequences advanced in lockstep."""
-        n, _, d = C.shape
-        out = np.empty((n, d))
-        if not seqs:
-            return out
-        lengths = np.array([len(s) for s in seqs])
-        table = np.full((len(seqs), lengths.max()), -1, dtype=np.intp)
-        for k, s in enumerate(seqs):
-            table[k, : len(s)] = s
-        rows = table[:, 0]
-        out[rows] = self._first(C[rows])
-        for t in range(1, table.shape[1]):
-            live = lengths > t
-            rows, prev = table[live, t], table[live, t - 1]
-            out[rows] = self._step(C[rows], inv_s2[rows], out[prev])
-        return out
-
-    def _smooth(self, C, inv_s2, groups):
+    def _run(self, inputs, groups):
         seqs = sequence_indices(groups)
-        out = self._causal(C, inv_s2, seqs)
+        out = run_causal(self, inputs, seqs, self.n_outputs_)
         if self.mode == "offline":
+            C, inv_s2 = inputs
             for rows in seqs:
                 out[rows] = smooth_offline(
                     C[rows], inv_s2[rows], float(self.alpha), out[rows], self._bounds(),
                     float(self.tol), int(self.max_iter),
                 )
         return out
-
-    def _format(self, out):
-        return out[:, 0] if self._single_output else out
-
-    # ------------------------------------------------------------ public API
-    def predict(self, X, groups=None):
-        """Temporally consistent predictions, rows in input order.
-
-        Parameters
-        ----------
-        X : array-like of shape (n_samples, n_features)
-        groups : array-like of shape (n_samples,), default=None
-            Sequence id of each row; rows of a sequence are in time order,
-            sequences may be interleaved. ``None`` means one sequence.
-
-        Returns
-        -------
-        y_pred : ndarray of shape (n_samples,) or (n_samples, n_outputs)
-        """
-        X, g = self._checked(X, groups)
-        if X.shape[0] == 0:
-            raise ValueError("Found array with 0 sample(s); predict needs at least one frame.")
-        C, scale = self._candidates(X)
-        return self._format(self._smooth(C, self._inv_s2(scale), g))
 
     def sequence_energy(self, X, y, groups=None):
         """Total energy (sum of Eq. 14/18 terms) of outputs ``y`` for each sequence.
@@ -294,50 +254,28 @@ class TemporalSmoother(RegressorMixin, BaseEstimator):
         energy : ndarray of shape (n_sequences,)
             In order of first appearance of each sequence.
         """
-        X, g = self._checked(X, groups)
-        C, scale = self._candidates(X)
+        X = self._check_frames(X)
+        g = check_groups(groups, X.shape[0])
+        C, inv_s2 = self._prepare(X)
         Y = np.asarray(y, dtype=np.float64).reshape(X.shape[0], -1)
-        inv_s2 = self._inv_s2(scale)
         return np.array(
             [sequence_energy(Y[r], C[r], inv_s2[r], float(self.alpha)) for r in sequence_indices(g)]
         )
-
-    def score(self, X, y, groups=None, sample_weight=None):
-        """Negated error: -msJE (metres) for skeletons, -RMS for tags.
-
-        Parameters
-        ----------
-        X : array-like of shape (n_samples, n_features)
-        y : array-like of shape (n_samples,) or (n_samples, n_outputs)
-        groups : array-like of shape (n_samples,), default=None
-        sample_weight : array-like of shape (n_samples,), default=None
-
-        Returns
-        -------
-        score : float
-            Higher is better, so ``GridSearchCV(scoring=None)`` needs no scorer.
-        """
-        y_pred = self.predict(X, groups=groups)
-        y = np.asarray(y, dtype=np.float64)
-        if self._single_output:
-            return -tag_rms_error(y, y_pred, sample_weight=sample_weight)
-        sk = getattr(self.estimator_, "skeleton_", None)
-        sk = get_skeleton(sk) if sk is not None else None
-        if sk is not None and y.shape[1] == sk.n_position_columns:
-            return -mean_sum_joint_error(y, y_pred, sample_weight=sample_weight, skeleton=sk)
-        err = np.mean((y - y_pred) ** 2, axis=1)
-        return -float(np.sqrt(np.average(err, weights=sample_weight)))
 
     def stream(self):
         """A live-input corrector: ``update(frame) -> output`` and ``reset()``.
 
         Returns
         -------
-        SmootherStream
+        CausalStream
             Gives exactly what :meth:`predict` gives for the same sequence.
         """
-        check_is_fitted(self)
-        return SmootherStream(self)
+        if self.mode != "causal":
+            raise ValueError("stream() needs mode='causal'; the offline mode looks at future frames.")
+        return super().stream()
+
+    def _score_skeleton(self):
+        return getattr(self.estimator_, "skeleton_", None)
 
     def get_metadata_routing(self):
         """Metadata routing: ``groups`` for this smoother, fit parameters for the estimator.
@@ -357,60 +295,3 @@ class TemporalSmoother(RegressorMixin, BaseEstimator):
         tags.target_tags.multi_output = True
         tags.target_tags.required = True
         return tags
-
-
-class SmootherStream:
-    """Causal, frame-by-frame use of a fitted :class:`TemporalSmoother` (mode ``"causal"``).
-
-    Parameters
-    ----------
-    smoother : TemporalSmoother
-        A fitted smoother.
-
-    Examples
-    --------
-    >>> from skpose import OffsetForestRegressor, TemporalSmoother
-    >>> from skpose.datasets import make_swings
-    >>> data = make_swings(n_sequences=2, random_state=1)
-    >>> rfrt = TemporalSmoother(OffsetForestRegressor(n_estimators=5, random_state=0))
-    >>> rfrt = rfrt.fit(data.X, data.y, groups=data.groups)
-    >>> live = rfrt.stream()
-    >>> corrected = [live.update(frame) for frame in data.X[:3]]
-    >>> live.reset()
-    """
-
-    def __init__(self, smoother):
-        if smoother.mode != "causal":
-            raise ValueError("stream() needs mode='causal'; the offline mode looks at future frames.")
-        self._smoother = smoother
-        self._prev = None
-
-    def reset(self):
-        """Start a new sequence."""
-        self._prev = None
-
-    def update(self, frame):
-        """Correct one frame given the frames seen since the last :meth:`reset`.
-
-        Parameters
-        ----------
-        frame : array-like of shape (n_features,) or (1, n_features)
-
-        Returns
-        -------
-        output : ndarray of shape (n_outputs,), or float for a single output
-        """
-        sm = self._smoother
-        row = np.asarray(frame, dtype=np.float64)
-        if row.ndim == 1:
-            row = row[None, :]
-        if row.shape[0] != 1:
-            raise ValueError(f"update() takes one frame, got {row.shape[0]} rows; use predict for batches.")
-        X = validate_data(sm, row, reset=False, dtype=np.float64)
-        C, scale = sm._candidates(X)
-        if self._prev is None:
-            y = sm._first(C)
-        else:
-            y = sm._step(C, sm._inv_s2(scale), self._prev)
-        self._prev = y
-        return float(y[0, 0]) if sm._single_output else y[0].copy()

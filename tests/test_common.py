@@ -126,6 +126,8 @@ EXPECTED_FAILED_CHECKS: dict[str, dict[str, str]] = {
     "OffsetForestRegressor": {c: _reason(c) for c in _REGRESSOR},
     "NearestExemplarRegressor": {c: _reason(c) for c in _REGRESSOR},
     "CascadeRegressor": {c: _reason(c) for c in _REGRESSOR},
+    "OneEuroFilter": {c: _reason(c) for c in _REGRESSOR},
+    "HoltFilter": {c: _reason(c) for c in _REGRESSOR},
     "TemporalSmoother": {
         **{c: _reason(c) for c in _REGRESSOR},
         "check_non_transformer_estimators_n_iter": (

@@ -1,0 +1,68 @@
+import numpy as np
+import pytest
+from sklearn.model_selection import GroupKFold
+from sklearn.neighbors import KNeighborsRegressor
+from sklearn.pipeline import make_pipeline
+
+from conftest import toy_skeletons
+from skpose import CascadeRegressor, OffsetForestRegressor, OffsetRegressor, SkeletonNormalizer
+
+X, Y, TAGS, G = toy_skeletons(n_frames=30, n_sequences=6, random_state=2)
+
+
+def _forest():
+    return OffsetForestRegressor(n_estimators=8, random_state=0)
+
+
+def test_one_layer_is_the_base_estimator():
+    a = CascadeRegressor(_forest(), n_layers=1).fit(X, Y).predict(X)
+    b = _forest().fit(X, Y).predict(X)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_layers_add_offsets_eq12():
+    model = CascadeRegressor(_forest(), n_layers=3).fit(X, Y)
+    stages = list(model.staged_predict(X[:5]))
+    assert len(stages) == 3
+    np.testing.assert_array_equal(stages[-1], model.predict(X[:5]))
+    # layer 2 sees (ST, CT^(1)) and adds lambda(ST) * f^(1) to CT^(1) (Eq. 11)
+    lam = model.estimators_[0].predict_candidates(X[:5]).scale
+    layer2_in = np.hstack([X[:5], stages[0]])
+    f1 = model.estimators_[1].leaf_table_.mean(
+        model.estimators_[1].normalizer_.transform(layer2_in)
+    )
+    np.testing.assert_allclose(stages[1], stages[0] + lam[:, None] * f1, atol=1e-12)
+    assert model.estimators_[1].n_features_in_ == 140
+
+
+def test_candidates_sit_on_the_previous_layers():
+    model = CascadeRegressor(_forest()).fit(X, Y)
+    values, scale = model.predict_candidates(X[:4])
+    assert values.shape == (4, 8, 60)
+    np.testing.assert_allclose(values.mean(axis=1), model.predict(X[:4]), atol=1e-6)
+
+
+def test_out_of_fold_training_keeps_sequences_whole():
+    seen = []
+
+    class Spy(GroupKFold):
+        def split(self, X, y=None, groups=None):
+            for train, test in super().split(X, y, groups):
+                seen.append(np.unique(groups[test]))
+                yield train, test
+
+    CascadeRegressor(_forest(), cv=Spy(3)).fit(X, Y, groups=G)
+    assert len(seen) == 3 and sorted(np.concatenate(seen).tolist()) == list(range(6))
+    in_sample = CascadeRegressor(_forest()).fit(X, Y)
+    oof = CascadeRegressor(_forest(), cv=3).fit(X, Y, groups=G)
+    # in-sample layer-0 outputs are too good, so layer 1 learns smaller offsets
+    # than test data will need (1.5x smaller on this toy data)
+    size = lambda m: np.abs(m.estimators_[1].leaf_table_.values).mean()
+    assert size(oof) > 1.2 * size(in_sample)
+
+
+def test_any_offset_estimator_can_be_a_layer():
+    knn = OffsetRegressor(make_pipeline(SkeletonNormalizer(), KNeighborsRegressor(3)))
+    assert CascadeRegressor(knn).fit(X, Y).predict(X[:2]).shape == (2, 60)
+    with pytest.raises(TypeError, match="offset estimators"):
+        CascadeRegressor(KNeighborsRegressor()).fit(X, Y)
