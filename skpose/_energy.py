@@ -15,31 +15,37 @@ inequality bounds the first term by a quadratic, whose minimiser is
 :math:`y \\leftarrow (a\\,\\sum_k w_k c_k + b\\,p) / (a + b)` with
 :math:`a = \\alpha / \\sigma^2`, :math:`b = 1 - \\alpha`. Each step never
 increases E; with box bounds the clipped step keeps that property because the
-majoriser is isotropic.
+majoriser is isotropic. SQUAREM extrapolation accelerates the steps.
 
 The energy is a non-convex mixture in general. Its Hessian is at least
 :math:`2[a (1 - 2 R^2 / \\sigma^2) + b] I`, where R is the largest distance of
 a candidate from the candidates' mean (a distribution on points within R of
 their mean has covariance at most :math:`R^2 I`). When that bound is
 non-negative the energy is convex and one start from the minimiser of its
-quadratic part suffices; otherwise every candidate seeds a start and the
-lowest converged energy wins. One-dimensional outputs (tags) use an exact
-dense search over the candidates' hull followed by refinement.
+quadratic part suffices. Otherwise the minimisers of the quadratic parts
+around the mean and around every candidate are scored, the best 8 are
+iterated (starts that meet within a quarter bandwidth merge) and the lowest
+converged energy wins (``starts="all"`` iterates every one). One-dimensional outputs (tags) use an exact dense search over the
+candidates' hull followed by refinement.
 
-Every frame is computed independently of the others in a batch, with
-elementwise operations and fixed reduction orders, so a frame gets the same
-bits whether it is minimised alone (streaming) or with many others.
+Distances use the Gram expansion on candidates centred per frame (accurate to
+~1e-14 m^2 for world coordinates) and one matrix product per frame, so a frame
+gets the same bits whether it is minimised alone (streaming) or with many.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ._reduce import row_mean, row_sum
+from ._reduce import row_sum
+
+# Starts kept for a non-convex frame: the mean's and the 7 best candidates'.
+_N_KEEP = 8
+# Starts closer than this many bandwidths to a better start are merged into it.
+_MERGE = 0.25
 
 __all__ = [
     "mean_over_candidates",
-    "neg_log_density",
     "frame_energy",
     "minimize_frames",
     "sequence_energy",
@@ -55,115 +61,173 @@ def mean_over_candidates(C):
     return acc / C.shape[1]
 
 
-def _sq_dist(Y, C):
-    # Y (n, S, d), C (n, K, d) -> (n, S, K)
-    diff = Y[:, :, None, :] - C[:, None, :, :]
-    return row_sum(diff * diff)
+class _Frames:
+    """A batch of frames: centred candidates, weights of the two energy terms, bounds.
 
-
-def _neg_lse(q):
-    """-log mean_k exp(-q_k) along the last axis, stable for huge q."""
-    low = np.min(q, axis=-1, keepdims=True)
-    return low[..., 0] - np.log(row_mean(np.exp(low - q)))
-
-
-def neg_log_density(Y, C, inv_s2):
-    """:math:`-\\log P(y)` of Eq. 5/16 for Y (n, S, d) against C (n, K, d); (n, S)."""
-    return _neg_lse(_sq_dist(Y, C) * inv_s2[:, None, None])
-
-
-def frame_energy(Y, C, inv_s2, prior, alpha):
-    """Eq. 14/18 for Y (n, S, d); prior (n, d) or None (no temporal term)."""
-    e = alpha * neg_log_density(Y, C, inv_s2)
-    if prior is not None:
-        e = e + (1.0 - alpha) * row_sum((Y - prior[:, None, :]) ** 2)
-    return e
-
-
-def _mm_step(Y, C, inv_s2, prior, a, b, bounds):
-    """One majorise-minimise step for Y (n, S, d) with its own prior weight b (n,)."""
-    q = _sq_dist(Y, C) * inv_s2[:, None, None]
-    w = np.exp(np.min(q, axis=-1, keepdims=True) - q)
-    w /= row_sum(w)[..., None]
-    # sum over K via a contiguous last axis, so the order is fixed per frame
-    m = row_sum(np.swapaxes(w[..., None] * C[:, None, :, :], 2, 3))
-    if prior is None:
-        out = m
-    else:
-        out = (a[:, None, None] * m + b[:, None, None] * prior[:, None, :]) / (a + b)[:, None, None]
-    return out if bounds is None else np.clip(out, bounds[0], bounds[1])
-
-
-def _iterate(Y, C, inv_s2, prior, a, b, bounds, tol, max_iter):
-    """Run MM steps on every (frame, start) until its step is below tol * sigma.
-
-    Converged starts are frozen, so each result depends on its own frame only.
+    Positions ``Y`` handled here are centred on each frame's candidate mean.
     """
-    n, S, d = Y.shape
+
+    def __init__(self, C, inv_s2, prior, alpha, b=None, bounds=None):
+        n, K, d = C.shape
+        self.centre = mean_over_candidates(C)
+        self.Cc = np.ascontiguousarray(C - self.centre[:, None, :])
+        self.CcT = np.ascontiguousarray(np.swapaxes(self.Cc, 1, 2))
+        self.cn = row_sum(self.Cc * self.Cc)
+        self.inv_s2 = inv_s2
+        self.alpha = alpha
+        self.a = alpha * inv_s2
+        self.prior = None if prior is None else prior - self.centre
+        if prior is None:
+            self.b = None
+        else:
+            self.b = np.full(n, 1.0 - alpha) if b is None else b
+        if bounds is None:
+            self.lo = self.hi = None
+        else:
+            self.lo = bounds[0] - self.centre
+            self.hi = bounds[1] - self.centre
+
+    def take(self, idx):
+        new = object.__new__(_Frames)
+        for name, value in vars(self).items():
+            new.__dict__[name] = value[idx] if isinstance(value, np.ndarray) else value
+        return new
+
+    def clip(self, Y):
+        return Y if self.lo is None else np.clip(Y, self.lo[:, None, :], self.hi[:, None, :])
+
+    def sq_dist(self, Y):
+        """``||y - c_k||^2`` for Y (n, S, d): (n, S, K)."""
+        q = row_sum(Y * Y)[:, :, None] - 2.0 * np.matmul(Y, self.CcT) + self.cn[:, None, :]
+        return np.maximum(q, 0.0)
+
+    def _terms(self, Y):
+        q = self.sq_dist(Y) * self.inv_s2[:, None, None]
+        low = np.min(q, axis=-1, keepdims=True)
+        w = np.exp(low - q)
+        total = row_sum(w)
+        energy = self.alpha * (low[..., 0] - np.log(total / q.shape[-1]))
+        if self.prior is not None:
+            energy = energy + self.b[:, None] * row_sum((Y - self.prior[:, None, :]) ** 2)
+        return w, total, energy
+
+    def energy(self, Y):
+        """Eq. 14/18 at Y (n, S, d): (n, S)."""
+        return self._terms(Y)[2]
+
+    def step(self, Y):
+        """One MM step from Y (n, S, d), and the energy at Y."""
+        w, total, energy = self._terms(Y)
+        m = np.matmul(w / total[..., None], self.Cc)
+        if self.prior is not None:
+            a, b = self.a[:, None, None], self.b[:, None, None]
+            m = (a * m + b * self.prior[:, None, :]) / (a + b)
+        return self.clip(m), energy
+
+    def starts(self):
+        """Minimisers of the quadratic parts around the mean and each candidate: (n, K+1, d)."""
+        centres = np.concatenate([np.zeros_like(self.centre)[:, None, :], self.Cc], axis=1)
+        if self.prior is None:
+            return self.clip(centres)
+        a, b = self.a[:, None, None], self.b[:, None, None]
+        return self.clip((a * centres + b * self.prior[:, None, :]) / (a + b))
+
+    def convex(self):
+        """Certificate that each frame's energy is convex (see module docstring).
+
+        The weighted covariance of the candidates is at most (diameter / 2)^2 in
+        any direction, and the diameter is at most the sum of the two largest
+        distances from the mean.
+        """
+        radii = np.sqrt(np.sort(self.cn, axis=-1)[:, -2:]) if self.cn.shape[1] > 1 else np.sqrt(self.cn)
+        half_diam2 = (0.5 * np.sum(radii, axis=-1)) ** 2 if radii.shape[1] > 1 else radii[:, 0] ** 2
+        return self.a * (1.0 - 2.0 * half_diam2 * self.inv_s2) + (0.0 if self.b is None else self.b) >= 0
+
+
+def _iterate(frames, Y, tol, max_iter, merge=False):
+    """Minimise from every (frame, start) with SQUAREM-accelerated MM steps.
+
+    SQUAREM (Varadhan & Roland, 2008) extrapolates two MM steps along their
+    difference; the extrapolated point is kept only if its energy is below the
+    first step's, so the energy never increases. A start stops when its move is
+    below ``tol * sigma``; stopped starts are frozen and a frame leaves the
+    batch when all its starts stopped, so each result depends on its frame only.
+
+    With ``merge``, a start that comes within ``_MERGE * sigma`` of a start of
+    lower energy stops: modes of a Gaussian mixture closer than a fraction of
+    the bandwidth are one mode (as in mean-shift clustering).
+    """
     Y = Y.copy()
-    flat = Y.reshape(n * S, d)
-    frame = np.repeat(np.arange(n), S)
-    thresh = np.repeat(tol / np.sqrt(inv_s2), S)
-    active = np.arange(n * S)
-    for _ in range(max_iter):
-        if active.size == 0:
+    thresh = (tol / np.sqrt(frames.inv_s2))[:, None]
+    live = np.ones(Y.shape[:2], dtype=bool)
+    rows = np.arange(Y.shape[0])
+    sub = frames
+    for _ in range(max(1, max_iter // 3)):
+        if rows.size == 0:
             break
-        f = frame[active]
-        new = _mm_step(
-            flat[active][:, None, :],
-            C[f],
-            inv_s2[f],
-            None if prior is None else prior[f],
-            a[f],
-            None if b is None else b[f],
-            bounds,
-        )[:, 0]
-        step = np.max(np.abs(new - flat[active]), axis=-1)
-        flat[active] = new
-        active = active[step > thresh[active]]
+        x0 = Y[rows]
+        x1, _ = sub.step(x0)
+        x2, e1 = sub.step(x1)
+        r, v = x1 - x0, x2 - 2.0 * x1 + x0
+        nr, nv = np.sqrt(row_sum(r * r)), np.sqrt(row_sum(v * v))
+        s = -np.maximum(np.divide(nr, nv, out=np.ones_like(nr), where=nv > 0), 1.0)
+        xs = sub.clip(x0 - 2.0 * s[..., None] * r + (s * s)[..., None] * v)
+        x3, es = sub.step(xs)
+        bad = es > e1
+        if np.any(bad):
+            # rejected extrapolation: plain MM from the second step
+            x3 = np.where(bad[..., None], sub.step(x2)[0], x3)
+        moving = live[rows]
+        Y[rows] = np.where(moving[..., None], x3, x0)
+        still = moving & (np.max(np.abs(x3 - x0), axis=-1) > thresh[rows])
+        if merge and Y.shape[1] > 1:
+            still &= ~_merged(Y[rows], np.where(moving, es, np.inf), _MERGE * thresh[rows] / tol)
+        live[rows] = still
+        keep = np.any(live[rows], axis=1)
+        if not np.all(keep):
+            rows = rows[keep]
+            sub = frames.take(rows)
     return Y
 
 
-def _convex(C, mean, inv_s2, a, b):
-    """Certificate that the frame's energy is convex (see module docstring)."""
-    R2 = np.max(row_sum((C - mean[:, None, :]) ** 2), axis=-1)
-    return a * (1.0 - 2.0 * R2 * inv_s2) + (0.0 if b is None else b) >= 0
+def _merged(Y, energy, radius):
+    """Starts within ``radius`` of another start of lower energy (ties: lower index)."""
+    diff = Y[:, :, None, :] - Y[:, None, :, :]
+    close = row_sum(diff * diff) < (radius * radius)[..., None]
+    S = Y.shape[1]
+    better = (energy[:, None, :] < energy[:, :, None]) | (
+        (energy[:, None, :] == energy[:, :, None]) & (np.arange(S)[None, :] < np.arange(S)[:, None])[None]
+    )
+    return np.any(close & better, axis=2)
 
 
-def _starts(C, mean, prior, a, b):
-    """Minimisers of the quadratic parts: around the mean, and around each candidate."""
-    centres = np.concatenate([mean[:, None, :], C], axis=1)
-    if prior is None:
-        return centres
-    return (a[:, None, None] * centres + b[:, None, None] * prior[:, None, :]) / (a + b)[:, None, None]
+def _best(frames, Y):
+    e = frames.energy(Y)
+    return Y[np.arange(Y.shape[0]), np.argmin(e, axis=1)]
 
 
-def _minimize_1d(C, inv_s2, prior, alpha, a, b, bounds, tol, max_iter):
+def _minimize_1d(frames, tol, max_iter):
     """Exact dense search over the hull of candidates and prior, then refinement."""
-    n, K, _ = C.shape
-    pts = C[:, :, 0] if prior is None else np.concatenate([C[:, :, 0], prior], axis=1)
+    n = frames.Cc.shape[0]
+    pts = frames.Cc[:, :, 0] if frames.prior is None else np.concatenate([frames.Cc[:, :, 0], frames.prior], 1)
     lo, hi = pts.min(axis=1), pts.max(axis=1)
-    if bounds is not None:
-        lo, hi = np.clip(lo, *bounds), np.clip(hi, *bounds)
-    sigma = 1.0 / np.sqrt(inv_s2)
+    if frames.lo is not None:
+        lo = np.clip(lo, frames.lo[:, 0], frames.hi[:, 0])
+        hi = np.clip(hi, frames.lo[:, 0], frames.hi[:, 0])
+    sigma = 1.0 / np.sqrt(frames.inv_s2)
     # Basins of a Gaussian mixture are at least ~sigma wide: a grid of sigma / 4
-    # lands in every one; the cap keeps tiny bandwidths tractable.
+    # lands in every one; the cap keeps tiny bandwidths tractable. Each frame keeps
+    # its own grid (padding scored +inf), independent of the rest of the batch.
     n_grid = np.minimum(np.ceil((hi - lo) / (0.25 * sigma)).astype(int) + 1, 4097)
-    # Each frame keeps its own grid (padding scored +inf), so a frame's result
-    # does not depend on the other frames of the batch.
     j = np.arange(int(n_grid.max()))[None, :]
     step = (hi - lo) / np.maximum(n_grid - 1, 1)
-    grid = lo[:, None] + np.minimum(j, (n_grid - 1)[:, None]) * step[:, None]
-    e = frame_energy(grid[:, :, None], C, inv_s2, prior, alpha)
+    grid = (lo[:, None] + np.minimum(j, (n_grid - 1)[:, None]) * step[:, None])[:, :, None]
+    e = frames.energy(grid)
     e[j >= n_grid[:, None]] = np.inf
-    G = j.shape[1]
     # the three best grid points seed refinements; the best refined energy wins
-    seeds = np.argsort(e, axis=1, kind="stable")[:, : min(3, G)]
-    Y0 = np.take_along_axis(grid, seeds, axis=1)[:, :, None]
-    Y = _iterate(Y0, C, inv_s2, prior, a, b, bounds, tol, max_iter)
-    e_ref = frame_energy(Y, C, inv_s2, prior, alpha)
-    best = np.argmin(e_ref, axis=1)
-    return Y[np.arange(n), best]
+    seeds = np.argsort(e, axis=1, kind="stable")[:, : min(3, j.shape[1])]
+    Y0 = np.take_along_axis(grid, seeds[:, :, None], axis=1)
+    return _best(frames, _iterate(frames, Y0, tol, max_iter))
 
 
 def minimize_frames(C, inv_s2, prior, alpha, bounds=None, tol=1e-6, max_iter=200, starts="auto"):
@@ -180,41 +244,47 @@ def minimize_frames(C, inv_s2, prior, alpha, bounds=None, tol=1e-6, max_iter=200
     alpha : float
     bounds : (low, high) or None
     tol : float
-        Stop a start when its step is below ``tol * sigma``.
+        Stop a start when its move is below ``tol * sigma``.
     max_iter : int
+        Cap on MM steps per start.
     starts : {"auto", "all"}
-        ``"auto"`` uses one start when the convexity certificate holds.
+        ``"auto"`` uses one start when the convexity certificate holds, else
+        the mean's start and the 7 candidates' starts of lowest energy, merging
+        starts that meet; ``"all"`` iterates from every candidate without
+        merging (the reference).
 
     Returns
     -------
     y : ndarray of shape (n, d)
     """
+    frames = _Frames(C, inv_s2, prior, alpha, bounds=bounds)
     n, K, d = C.shape
-    a = alpha * inv_s2
-    b = None if prior is None else np.full(n, 1.0 - alpha)
     if d == 1:
-        return _minimize_1d(C, inv_s2, prior, alpha, a, b, bounds, tol, max_iter)
-    mean = mean_over_candidates(C)
-    S0 = _starts(C, mean, prior, a, b)
-    if bounds is not None:
-        S0 = np.clip(S0, bounds[0], bounds[1])
+        return _minimize_1d(frames, tol, max_iter) + frames.centre
+    S0 = frames.starts()
     out = np.empty((n, d))
-    single = _convex(C, mean, inv_s2, a, b) if starts == "auto" else np.zeros(n, bool)
+    single = frames.convex() if starts == "auto" else np.zeros(n, bool)
+    keep = K + 1 if starts == "all" else min(K + 1, _N_KEEP)
     for mask, S in ((single, 1), (~single, K + 1)):
         idx = np.flatnonzero(mask)
         if idx.size == 0:
             continue
-        sub_prior = None if prior is None else prior[idx]
-        Y = _iterate(
-            S0[idx, :S], C[idx], inv_s2[idx], sub_prior, a[idx], None if b is None else b[idx],
-            bounds, tol, max_iter,
-        )
-        if S == 1:
-            out[idx] = Y[:, 0]
-        else:
-            e = frame_energy(Y, C[idx], inv_s2[idx], sub_prior, alpha)
-            out[idx] = Y[np.arange(idx.size), np.argmin(e, axis=1)]
-    return out
+        sub = frames.take(idx)
+        Y0 = S0[idx, :S]
+        if S > keep:
+            # the lowest starting energies seed the search (the mean's start always)
+            order = np.argsort(sub.energy(Y0)[:, 1:], axis=1, kind="stable")[:, : keep - 1] + 1
+            pick = np.concatenate([np.zeros((idx.size, 1), np.intp), order], axis=1)
+            Y0 = np.take_along_axis(Y0, pick[:, :, None], axis=1)
+        Y = _iterate(sub, Y0, tol, max_iter, merge=starts == "auto")
+        out[idx] = Y[:, 0] if S == 1 else _best(sub, Y)
+    return out + frames.centre
+
+
+def frame_energy(Y, C, inv_s2, prior, alpha):
+    """Eq. 14/18 at Y (n, S, d); prior (n, d) or None (no temporal term)."""
+    frames = _Frames(C, inv_s2, prior, alpha)
+    return frames.energy(Y - frames.centre[:, None, :])
 
 
 def sequence_energy(Y, C, inv_s2, alpha):
@@ -222,9 +292,8 @@ def sequence_energy(Y, C, inv_s2, alpha):
 
     Y (m, d), C (m, K, d), inv_s2 (m,). The first frame has no temporal term.
     """
-    nld = neg_log_density(Y[:, None, :], C, inv_s2)[:, 0]
-    smooth = np.sum(row_sum((Y[1:] - Y[:-1]) ** 2))
-    return float(alpha * nld.sum() + (1.0 - alpha) * smooth)
+    density = frame_energy(Y[:, None, :], C, inv_s2, None, alpha)[:, 0]
+    return float(np.sum(density) + (1.0 - alpha) * np.sum(row_sum((Y[1:] - Y[:-1]) ** 2)))
 
 
 def _viterbi(states, C, inv_s2, alpha):
@@ -233,7 +302,7 @@ def _viterbi(states, C, inv_s2, alpha):
     states (m, S, d) -> (m, d).
     """
     m = states.shape[0]
-    unary = alpha * neg_log_density(states, C, inv_s2)  # (m, S)
+    unary = frame_energy(states, C, inv_s2, None, alpha)  # (m, S)
     cost = unary[0].copy()
     back = np.zeros((m, states.shape[1]), dtype=np.intp)
     for i in range(1, m):
@@ -266,35 +335,28 @@ def smooth_offline(C, inv_s2, alpha, causal, bounds=None, tol=1e-6, max_iter=200
         return causal.copy()
     states = np.concatenate([C, mean_over_candidates(C)[:, None, :], causal[:, None, :]], axis=1)
     Y = _viterbi(states, C, inv_s2, alpha)
-    a = alpha * inv_s2
     n_nb = np.full(m, 2.0)
     n_nb[0] = n_nb[-1] = 1.0
-    b = (1.0 - alpha) * n_nb
     energy = sequence_energy(Y, C, inv_s2, alpha)
     for _ in range(max_sweeps):
         for parity in (0, 1):
             idx = np.arange(parity, m, 2)
-            nb_sum = np.zeros((idx.size, d))
             left, right = idx - 1, idx + 1
-            has_l, has_r = left >= 0, right < m
-            nb_sum[has_l] += Y[left[has_l]]
-            nb_sum[has_r] += Y[right[has_r]]
-            prior = nb_sum / n_nb[idx][:, None]
-            # The block optimum of a non-convex energy: start from where we are
-            # (so the energy cannot rise) and keep the lower result.
-            cur = Y[idx][:, None, :]
-            ref = _iterate(cur, C[idx], inv_s2[idx], prior, a[idx], b[idx], bounds, tol, max_iter)
-            e_cur = _block_energy(cur, C[idx], inv_s2[idx], prior, alpha, b[idx])
-            e_new = _block_energy(ref, C[idx], inv_s2[idx], prior, alpha, b[idx])
-            take = e_new < e_cur
-            Y[idx[take]] = ref[take, 0]
+            nb_sum = np.zeros((idx.size, d))
+            nb_sum[left >= 0] += Y[left[left >= 0]]
+            nb_sum[right < m] += Y[right[right < m]]
+            frames = _Frames(
+                C[idx], inv_s2[idx], nb_sum / n_nb[idx][:, None], alpha,
+                b=(1.0 - alpha) * n_nb[idx], bounds=bounds,
+            )
+            # start from where we are, so the block energy cannot rise
+            cur = (Y[idx] - frames.centre)[:, None, :]
+            ref = _iterate(frames, cur, tol, max_iter)
+            take = frames.energy(ref)[:, 0] < frames.energy(cur)[:, 0]
+            Y[idx[take]] = ref[take, 0] + frames.centre[take]
         new_energy = sequence_energy(Y, C, inv_s2, alpha)
-        if energy - new_energy <= tol * max(1.0, abs(energy)):
-            energy = new_energy
-            break
+        done = energy - new_energy <= tol * max(1.0, abs(energy))
         energy = new_energy
+        if done:
+            break
     return Y
-
-
-def _block_energy(Y, C, inv_s2, prior, alpha, b):
-    return alpha * neg_log_density(Y, C, inv_s2)[:, 0] + b * row_sum((Y[:, 0] - prior) ** 2)

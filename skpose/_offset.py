@@ -147,8 +147,7 @@ class _BaseOffsetRegressor(RegressorMixin, BaseEstimator):
             :math:`\\lambda(ST)`, the factor from normalised to world units.
         """
         batch = self._batch(X)
-        values = np.asarray(self._regress_candidates(batch), dtype=np.float64)
-        return Candidates(self._decode(batch, values), batch.scale)
+        return Candidates(self._decode(batch, np.asarray(self._regress_candidates(batch))), batch.scale)
 
     def log_density(self, X, y_candidate, bandwidth):
         """Log of the kernel density of Eq. 5 at ``y_candidate``.

@@ -59,10 +59,16 @@ def decode_target(kind, values, reference, inputs, input_scale):
     extra = values.ndim - reference.ndim
     shape = (slice(None),) + (None,) * extra
     lam = input_scale[shape + (None, None)]
+    if kind != "offset":
+        values = _centred(values, 0)
+    # one pass: scale (float32 leaf values become float64 here), then shift in place
+    out = np.multiply(values, lam, dtype=np.float64)
     if kind == "offset":
-        return reference[shape] + lam * values
-    # hip-centred shape placed at the input's hip centre
-    return inputs[shape][..., 0:1, :] + lam * _centred(values, 0)
+        out += reference[shape]
+    else:
+        # hip-centred shape placed at the input's hip centre
+        out += inputs[shape][..., 0:1, :]
+    return out
 
 
 def _check_positive(scale, what):

@@ -7,6 +7,7 @@ from numbers import Integral, Real
 
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
+from sklearn.model_selection import GroupKFold, KFold
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.metadata_routing import (
     MetadataRouter,
@@ -62,10 +63,12 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         Weight of the density term; ``1 - alpha`` weighs the temporal term.
     bandwidth : float or "auto", default="auto"
         :math:`h` in the estimator's normalised target units (0.001-10 are all
-        handled). ``"auto"`` sets it at fit time to the root-mean-square distance
-        of the training candidates from their mean (in normalised units), the
-        width of the candidate cloud; see ``bandwidth_``. The paper's values are
-        ``h_D = 0.01`` (skeletons) and ``h_Y = 0.03`` (tags).
+        handled). ``"auto"`` picks, at fit time, the bandwidth whose
+        broad-kernel smoothing gain best trades lag against noise for the
+        training sequences (see ``_auto_bandwidth``; it costs two extra fits on
+        half the data each). The paper's values are ``h_D = 0.01`` (skeletons)
+        and ``h_Y = 0.03`` (tags); ``GridSearchCV`` over ``bandwidth`` and
+        ``alpha`` usually does a little better than ``"auto"``.
     bounds : (low, high) or None, default=None
         Box constraint on every output, e.g. ``(0, 1)`` for tags.
     mode : {"causal", "offline"}, default="causal"
@@ -180,19 +183,61 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         self.n_outputs_ = 1 if y.ndim == 1 else y.shape[1]
         self._source = candidate_source(self.estimator_)
         if self.bandwidth == "auto":
-            self.bandwidth_ = self._auto_bandwidth(X)
+            self.bandwidth_ = self._auto_bandwidth(X, y, groups, params)
         else:
             self.bandwidth_ = float(self.bandwidth)
         return self
 
-    def _auto_bandwidth(self, X):
-        C, scale = self._candidates(X)
-        spread = np.sqrt(np.mean(np.sum((C - mean_over_candidates(C)[:, None, :]) ** 2, axis=-1), axis=1))
-        unit = np.where(scale > 0, scale, 1.0)
-        width = float(np.median(spread / unit))
-        # A model with one candidate (or identical ones) has no cloud: fall back to
-        # a width that leaves the density term dominant but finite.
-        return width if width > 0 else 1.0
+    def _auto_bandwidth(self, X, y, groups, params):
+        """The bandwidth whose broad-regime smoothing gain suits the training motion.
+
+        For a wide kernel the energy is nearly quadratic and the causal optimum is
+        exponential smoothing of the mean, :math:`y_i = K \bar c_i + (1 - K) y_{i-1}`
+        with gain :math:`K = a / (a + b)`. For targets moving by about :math:`v`
+        per frame under prediction noise of variance :math:`r`, the error of such
+        a filter is :math:`v^2 (1 - K)^2 / K^2` (lag) plus :math:`r K / (2 - K)`
+        (noise). ``v^2`` is measured on the training sequences and ``r`` from
+        out-of-fold predictions of a two-fold split by sequence (the wrapped
+        estimator's own predictions when it is a ``FrozenEstimator``, whose
+        training data are elsewhere); the minimising K then fixes the bandwidth.
+        """
+        Y = y.reshape(y.shape[0], -1)
+        g = check_groups(groups, X.shape[0])
+        seqs = [rows for rows in sequence_indices(g) if rows.size > 1]
+        if not seqs:
+            return 1.0
+        v2 = np.mean(np.concatenate([np.sum(np.diff(Y[r], axis=0) ** 2, axis=1) for r in seqs]))
+        r = self._residual_variance(X, y, g, params)
+        alpha = float(self.alpha)
+        if alpha >= 1.0 or alpha <= 0.0 or r <= 0.0:
+            return 1.0  # no temporal trade-off to balance
+        K = np.linspace(1e-3, 1.0, 2000)
+        gain = K[np.argmin(v2 * (1 - K) ** 2 / K**2 + r * K / (2 - K))]
+        sigma2 = alpha * (1.0 - gain) / ((1.0 - alpha) * gain)
+        _, scale = self._candidates(X)
+        unit = float(np.median(np.where(scale > 0, scale, 1.0)))
+        return float(max(np.sqrt(sigma2), 1e-3) / unit)
+
+    def _residual_variance(self, X, y, groups, params):
+        Y = y.reshape(y.shape[0], -1)
+        base = self._base()
+        if type(base).__name__ == "FrozenEstimator":
+            pred = self.estimator_.predict(X)
+        else:
+            ids = np.unique(groups)
+            if ids.size >= 2:
+                folds = GroupKFold(2).split(X, y, groups)
+            else:  # one sequence: its two halves in time
+                folds = KFold(2).split(X)
+            pred = np.empty_like(Y)
+            for train, test in folds:
+                fold_params = {
+                    k: (np.asarray(v)[train] if np.ndim(v) and len(v) == X.shape[0] else v)
+                    for k, v in params.items()
+                }
+                model = clone(base).fit(X[train], y[train], **fold_params)
+                pred[test] = np.asarray(model.predict(X[test])).reshape(len(test), -1)
+        return float(np.mean(np.sum((np.asarray(pred).reshape(Y.shape) - Y) ** 2, axis=1)))
 
     # -------------------------------------------------------------- helpers
     def _candidates(self, X):
