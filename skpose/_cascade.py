@@ -8,11 +8,11 @@ import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.model_selection import GroupKFold, KFold, check_cv
 from sklearn.utils._param_validation import HasMethods, Interval
-from sklearn.utils.validation import check_is_fitted, validate_data
+from sklearn.utils.validation import check_is_fitted
 
 from ._candidates import Candidates
 from ._offset import _BaseOffsetRegressor
-from ._validation import check_groups
+from ._validation import check_groups, validate_skeleton_data
 
 __all__ = ["CascadeRegressor"]
 
@@ -108,7 +108,9 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
         """
         self._validate_params()
         base = self._base()
-        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
+        X, y = validate_skeleton_data(
+            self, X, y, reset=True, skeleton=base.skeleton, multi_output=True, y_numeric=True
+        )
         if groups is not None:
             groups = check_groups(groups, X.shape[0])
         cv = None
@@ -138,6 +140,10 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
             raise ValueError("cv must be a partition: every row needs an out-of-fold prediction.")
         return out
 
+    def _validated(self, X):
+        check_is_fitted(self)
+        return validate_skeleton_data(self, X, reset=False, skeleton=self.estimators_[0].skeleton_)
+
     def _run(self, X, layers):
         current = None
         for est in layers:
@@ -155,9 +161,7 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
         ------
         y_pred : ndarray of shape (n_samples, 60)
         """
-        check_is_fitted(self)
-        X = validate_data(self, X, reset=False, dtype=np.float64)
-        yield from self._run(X, self.estimators_)
+        yield from self._run(self._validated(X), self.estimators_)
 
     def predict(self, X):
         """The cascade's output :math:`CT^{(L)}` (Eq. 12).
@@ -186,8 +190,7 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
         values : ndarray of shape (n_samples, n_candidates, 60)
         scale : ndarray of shape (n_samples,)
         """
-        check_is_fitted(self)
-        X = validate_data(self, X, reset=False, dtype=np.float64)
+        X = self._validated(X)
         current = None
         for current in self._run(X, self.estimators_[:-1]):
             pass

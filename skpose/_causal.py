@@ -114,7 +114,11 @@ class SequenceModelMixin:
 
     def _check_frames(self, X):
         check_is_fitted(self)
-        return validate_data(self, X, reset=False, dtype=np.float64)
+        return self._validate_frames(X)
+
+    def _validate_frames(self, X):
+        # NaN joints are left to the wrapped skeleton estimator, which imputes them
+        return validate_data(self, X, reset=False, dtype=np.float64, ensure_all_finite="allow-nan")
 
     def _run(self, inputs, groups):
         return run_causal(self, inputs, sequence_indices(groups), self.n_outputs_)

@@ -12,12 +12,11 @@ from numbers import Real
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.utils._param_validation import HasMethods, Interval
-from sklearn.utils.validation import validate_data
 
 from ._causal import SequenceModelMixin
 from ._reduce import row_sum
 from ._skeleton import Skeleton, get_skeleton
-from ._validation import split_skeleton_rows
+from ._validation import split_skeleton_rows, validate_skeleton_data
 
 __all__ = ["OneEuroFilter", "HoltFilter"]
 
@@ -48,17 +47,21 @@ class _JointFilter(SequenceModelMixin, RegressorMixin, BaseEstimator):
         self._validate_params()
         self.skeleton_ = get_skeleton(self.skeleton)
         if self.estimator is None:
-            X = validate_data(self, X, dtype=np.float64)
+            X = validate_skeleton_data(self, X, reset=True, skeleton=self.skeleton_)
             self.estimator_ = None
         else:
             if y is None:
                 raise ValueError(f"{type(self).__name__} with an estimator needs y to fit it.")
-            X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
+            X, y = validate_skeleton_data(
+                self, X, y, reset=True, skeleton=self.skeleton_, multi_output=True, y_numeric=True
+            )
             self.estimator_ = clone(self.estimator).fit(X, y)
-        split_skeleton_rows(X, self.skeleton_)
         self._single_output = False
         self.n_outputs_ = self.skeleton_.n_position_columns
         return self
+
+    def _validate_frames(self, X):
+        return validate_skeleton_data(self, X, reset=False, skeleton=self.skeleton_)
 
     def _prepare(self, X):
         rows = split_skeleton_rows(X, self.skeleton_)

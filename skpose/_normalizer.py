@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
-from sklearn.utils.validation import check_is_fitted, validate_data
+from sklearn.utils.validation import check_is_fitted
 
 from ._reduce import row_sum
 from ._skeleton import Skeleton, get_skeleton
-from ._validation import split_skeleton_rows
+from ._validation import split_skeleton_rows, validate_skeleton_data
 
 __all__ = ["SkeletonNormalizer", "bone_directions"]
 
@@ -92,7 +92,7 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
         self.include_confidence = include_confidence
 
     def _validate_rows(self, X, reset):
-        X = validate_data(self, X, reset=reset, dtype=np.float64)
+        X = validate_skeleton_data(self, X, reset=reset, skeleton=self.skeleton_, allow_references=True)
         return split_skeleton_rows(X, self.skeleton_, allow_references=True)
 
     def fit(self, X, y=None):

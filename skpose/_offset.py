@@ -13,7 +13,7 @@ from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.ensemble import RandomForestRegressor
 from sklearn.pipeline import make_pipeline
 from sklearn.utils._param_validation import HasMethods, StrOptions
-from sklearn.utils.validation import check_is_fitted, validate_data
+from sklearn.utils.validation import check_is_fitted
 
 from ._candidates import Candidates, candidate_source
 from ._density import log_kernel_density
@@ -21,7 +21,7 @@ from ._normalizer import SkeletonNormalizer
 from ._scale import scale_from_positions
 from ._skeleton import Skeleton, get_skeleton
 from ._targets import TARGETS, check_positive_scale, decode_target, encode_target
-from ._validation import split_skeleton_rows
+from ._validation import split_skeleton_rows, validate_skeleton_data
 
 __all__ = ["OffsetRegressor"]
 
@@ -90,7 +90,9 @@ class _BaseOffsetRegressor(RegressorMixin, BaseEstimator):
         """
         self._validate_params()
         sk = get_skeleton(self.skeleton)
-        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
+        X, y = validate_skeleton_data(
+            self, X, y, reset=True, skeleton=sk, allow_references=True, multi_output=True, y_numeric=True
+        )
         batch = _SkeletonInput(X, sk)
         if y.ndim != 2 or y.shape[1] != sk.n_position_columns:
             raise ValueError(
@@ -106,7 +108,7 @@ class _BaseOffsetRegressor(RegressorMixin, BaseEstimator):
 
     def _batch(self, X):
         check_is_fitted(self)
-        X = validate_data(self, X, reset=False, dtype=np.float64)
+        X = validate_skeleton_data(self, X, reset=False, skeleton=self.skeleton_, allow_references=True)
         return _SkeletonInput(X, self.skeleton_)
 
     def _decode(self, batch, values):

@@ -166,7 +166,9 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         """
         self._validate_params()
         bounds = self._bounds()
-        X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
+        X, y = validate_data(
+            self, X, y, multi_output=True, y_numeric=True, dtype=np.float64, ensure_all_finite="allow-nan"
+        )
         check_groups(groups, X.shape[0])
         if bounds is not None and np.any((y < bounds[0]) | (y > bounds[1])):
             raise ValueError(f"y has values outside bounds={self.bounds}.")

@@ -16,6 +16,7 @@ from ._skeleton import get_skeleton
 
 __all__ = [
     "SkeletonRows",
+    "validate_skeleton_data",
     "skeleton_layout",
     "split_skeleton_rows",
     "flatten_skeleton",
@@ -223,3 +224,30 @@ def sequence_indices(groups):
     counts = np.bincount(inverse.ravel(), minlength=len(first))
     split = np.split(rows, np.cumsum(counts)[:-1])
     return [split[k] for k in order]
+
+
+def validate_skeleton_data(
+    estimator, X, y="no_validation", *, reset, skeleton, allow_references=False, **kwargs
+):
+    """``validate_data`` for skeleton rows: layout, confidences and missing joints.
+
+    NaN joint coordinates are imputed and flagged (see :mod:`skpose._missing`);
+    infinite values, NaN targets and malformed rows raise ValueError.
+
+    Returns ``X`` (imputed, float64), or ``(X, y)`` when ``y`` is given (a
+    ``y`` of None then raises scikit-learn's "requires y" error).
+    """
+    from sklearn.utils.validation import validate_data
+
+    from ._missing import impute_missing_joints
+
+    kwargs.setdefault("dtype", np.float64)
+    only_X = isinstance(y, str) and y == "no_validation"
+    if only_X:
+        X = validate_data(estimator, X, reset=reset, ensure_all_finite="allow-nan", **kwargs)
+    else:
+        X, y = validate_data(estimator, X, y, reset=reset, ensure_all_finite="allow-nan", **kwargs)
+    has_conf, n_refs = skeleton_layout(X.shape[1], skeleton, allow_references=allow_references)
+    X = impute_missing_joints(X, skeleton, n_position_blocks=1 + n_refs)
+    split_skeleton_rows(X, skeleton, allow_references=allow_references)  # confidence range
+    return X if only_X else (X, y)

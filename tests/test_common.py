@@ -22,6 +22,7 @@ import pytest
 from sklearn.base import BaseEstimator, clone, is_regressor
 from sklearn.neighbors import KNeighborsRegressor
 from sklearn.pipeline import make_pipeline
+from sklearn.utils import get_tags
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 import skpose
@@ -41,7 +42,7 @@ SKELETON_ROW_CHECKS = {
     "check_estimators_dtypes": "dtypes",
     "check_dtype_object": "dtypes",
     "check_pipeline_consistency": "pipeline_consistency",
-    "check_estimators_nan_inf": "nan_inf",
+    "check_estimators_nan_inf": "missing_and_inf",
     "check_estimators_pickle": "pickle_roundtrip",
     "check_f_contiguous_array_estimator": "f_contiguous",
     "check_transformer_data_not_an_array": "list_input",
@@ -60,7 +61,7 @@ SKELETON_ROW_CHECKS = {
     "check_regressor_data_not_an_array": "list_input",
     "check_regressors_no_decision_function": "fit_returns_self",
     "check_supervised_y_2d": "fit_returns_self",
-    "check_supervised_y_no_nan": "nan_inf",
+    "check_supervised_y_no_nan": "missing_and_inf",
     "check_regressors_int": "dtypes",
     "check_regressor_multioutput": "fit_returns_self",
     "check_requires_y_none": "fit_returns_self",
@@ -337,15 +338,34 @@ def _twin_list_input(est):
     _assert_same(_out(_fit(clone(est), X=_X.tolist(), y=_Y.tolist()), X=_X.tolist()), _out(_fit(clone(est))))
 
 
-def _twin_nan_inf(est):
-    for bad in (np.nan, np.inf):
-        X = _X.copy()
-        X[3, 7] = bad
-        with pytest.raises(ValueError, match="NaN|infinity|inf"):
-            _fit(clone(est), X=X)
-        fitted = _fit(clone(est))
-        with pytest.raises(ValueError, match="NaN|infinity|inf"):
-            _out(fitted, X=X)
+def _twin_missing_and_inf(est):
+    """NaN joints are imputed (docs: missing joints); inf and empty frames are errors."""
+    X = _X.copy()
+    X[3, 21:24] = np.nan  # joint 7 (HandLeft) dropped by the tracker
+    fitted = _fit(clone(est), X=X)
+    out = np.asarray(_out(fitted, X=X))
+    assert np.all(np.isfinite(out))
+    ref = _fit(clone(est))
+    assert np.all(np.isfinite(np.asarray(_out(ref, X=X))))
+    bad = _X.copy()
+    bad[3, 7] = np.inf
+    with pytest.raises(ValueError, match="infinity|inf"):
+        _fit(clone(est), X=bad)
+    with pytest.raises(ValueError, match="infinity|inf"):
+        _out(ref, X=bad)
+    lost = _X.copy()
+    lost[5, :60] = np.nan
+    with pytest.raises(ValueError, match="every joint missing"):
+        _out(ref, X=lost)
+    conf = _X.copy()
+    conf[2, 65] = np.nan
+    with pytest.raises(ValueError, match="NaN confidences"):
+        _out(ref, X=conf)
+    if get_tags(est).target_tags.required:
+        y = _Y.copy()
+        y[0, 0] = np.nan
+        with pytest.raises(ValueError, match="NaN"):
+            _fit(clone(est), y=y)
 
 
 def _twin_n_features_in(est):
