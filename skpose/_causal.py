@@ -19,7 +19,7 @@ import numpy as np
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ._skeleton import get_skeleton
-from ._validation import check_groups, sequence_indices
+from ._validation import _plain_rows, check_groups, sequence_indices
 from .metrics import mean_sum_joint_error, tag_rms_error
 
 __all__ = ["run_causal", "CausalStream", "SequenceModelMixin", "negated_error"]
@@ -118,6 +118,10 @@ class SequenceModelMixin:
 
     def _validate_frames(self, X):
         # NaN joints are left to the wrapped skeleton estimator, which imputes them
+        if _plain_rows(self, X):
+            if np.isinf(X).any():
+                raise ValueError("Input X contains infinity or a value too large for dtype('float64').")
+            return X
         return validate_data(self, X, reset=False, dtype=np.float64, ensure_all_finite="allow-nan")
 
     def _run(self, inputs, groups):

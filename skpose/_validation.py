@@ -226,6 +226,17 @@ def sequence_indices(groups):
     return [split[k] for k in order]
 
 
+def _plain_rows(estimator, X):
+    return (
+        type(X) is np.ndarray
+        and X.dtype == np.float64
+        and X.ndim == 2
+        and X.shape[0] > 0
+        and X.shape[1] == getattr(estimator, "n_features_in_", -1)
+        and not hasattr(estimator, "feature_names_in_")
+    )
+
+
 def validate_skeleton_data(
     estimator, X, y="no_validation", *, reset, skeleton, allow_references=False, **kwargs
 ):
@@ -243,7 +254,12 @@ def validate_skeleton_data(
 
     kwargs.setdefault("dtype", np.float64)
     only_X = isinstance(y, str) and y == "no_validation"
-    if only_X:
+    if only_X and not reset and _plain_rows(estimator, X):
+        # The checks validate_data would run on a plain float64 array, without
+        # its overhead (it dominates the latency of a streamed frame).
+        if np.isinf(X).any():
+            raise ValueError(f"Input X contains infinity or a value too large for dtype('float64').")
+    elif only_X:
         X = validate_data(estimator, X, reset=reset, ensure_all_finite="allow-nan", **kwargs)
     else:
         X, y = validate_data(estimator, X, y, reset=reset, ensure_all_finite="allow-nan", **kwargs)
