@@ -9,7 +9,31 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _fastpath
+
 __all__ = ["LeafTable"]
+
+# Up to this many frames the compiled traversal (one call for all trees) wins;
+# beyond it scikit-learn's per-tree Cython apply does, its nodes being packed
+# structs. Both reach the same leaves and accumulate in the same order.
+_COMPILED_MAX_ROWS = 64
+
+
+def _stack(trees, node_rows):
+    """All trees' node arrays end to end, child indices shifted to global ids."""
+    offsets = np.cumsum([0] + [t.node_count for t in trees[:-1]])
+    left = np.concatenate([np.where(t.children_left >= 0, t.children_left + o, -1) for t, o in zip(trees, offsets)])
+    right = np.concatenate([np.where(t.children_right >= 0, t.children_right + o, -1) for t, o in zip(trees, offsets)])
+    feature = np.concatenate([np.maximum(t.feature, 0) for t in trees]).astype(np.intp)
+    threshold = np.concatenate([t.threshold for t in trees]).astype(np.float64)
+    return (
+        feature,
+        threshold,
+        left.astype(np.intp),
+        right.astype(np.intp),
+        offsets.astype(np.intp),
+        np.concatenate(node_rows).astype(np.intp),
+    )
 
 
 class LeafTable:
@@ -42,6 +66,7 @@ class LeafTable:
             blocks.append(tree.value[is_leaf, :, 0])
             start += n_leaves
         self.values = np.ascontiguousarray(np.concatenate(blocks), dtype=dtype)
+        self._stacked = _stack(trees, node_rows)
         self._forest = forest
         self._trees = trees
         self._node_rows = node_rows
@@ -51,6 +76,8 @@ class LeafTable:
     def rows(self, features):
         """Table row of the leaf each frame reaches in each tree, shape (n, T)."""
         F = np.ascontiguousarray(features, dtype=np.float32)
+        if F.shape[0] <= _COMPILED_MAX_ROWS and _fastpath.available():
+            return _fastpath.leaf_rows(F, self._stacked)
         out = np.empty((F.shape[0], self.n_trees), dtype=np.intp)
         for t, (tree, node_rows) in enumerate(zip(self._trees, self._node_rows)):
             out[:, t] = node_rows[tree.apply(F)]
@@ -63,6 +90,8 @@ class LeafTable:
     def mean(self, features):
         """Forest prediction (the mean over trees) in float64, shape (n, n_outputs)."""
         rows = self.rows(features)
+        if rows.shape[0] <= _COMPILED_MAX_ROWS and _fastpath.available():
+            return _fastpath.leaf_mean(self.values, rows)
         # Tree-by-tree accumulation: the same operations for one frame as for many,
         # so a streamed frame gets bit-identical output to a batch.
         acc = np.zeros((rows.shape[0], self.n_outputs))

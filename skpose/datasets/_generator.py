@@ -1,3 +1,146 @@
 """Procedural action generator, Kinect v1 error simulator and paper splits."""
 
-__all__ = []
+from __future__ import annotations
+
+import math
+
+from .._skeleton import KINECT20
+from ._camera import Camera
+from ._checks import check_action, check_count, check_frame_rate, check_range, check_share
+from ._kinect import simulate_kinect
+from ._seeding import seed_sequence
+from ._splits import load_paper_splits
+from ._synthesis import Settings, plan_sequences, render
+
+__all__ = ["Camera", "make_swings", "simulate_kinect", "load_paper_splits"]
+
+
+def _describe(action, n_sequences, n_frames, n_subjects):
+    return (
+        f"Procedural {action} sequences with simulated Kinect v1 tracker output.\n\n"
+        f"{n_sequences} sequences, {n_frames} frames, {n_subjects} subjects.\n"
+        "X: (n_frames, 80) simulated tracker rows in Kinect skeleton space (20 joint positions "
+        "in metres, then 20 confidences, 1 tracked / 0 inferred). y: (n_frames, 60) ground "
+        "truth of the rigid-segment body model in the same space. tags: stage of the action in "
+        "[0, 1] (0 first pose, 1 last pose, monotone). groups: sequence id; subject: performer "
+        "id; view_angle: the stance's yaw relative to facing the sensor in degrees (0 frontal, "
+        "+90 right side seen); left_handed: mirrored performer; frame: index within the "
+        "sequence; cameras: one Camera per sequence; heights: stature per sequence.\n"
+        "See docs/simulator.rst for the body model, the actions and the error model."
+    )
+
+
+def make_swings(
+    n_sequences=10,
+    action="golf",
+    *,
+    n_subjects=None,
+    left_handed=Settings.left_handed,
+    hold_before=Settings.hold_before,
+    hold_after=Settings.hold_after,
+    view_range=Settings.view_range,
+    distance_range=Settings.distance_range,
+    camera_height_range=Settings.camera_height_range,
+    height_range=Settings.height_range,
+    frame_rate=Settings.frame_rate,
+    random_state=None,
+):
+    """Generate whole golf swings (or overhand throws) with simulated Kinect v1 skeletons.
+
+    Ground truth comes from a kinematic body model: the KINECT20 template
+    scaled to each subject's stature with jittered segment proportions,
+    driven by joint-angle keyframes (address, takeaway, top of backswing,
+    downswing, impact, front swing, finish) interpolated in time, with the
+    legs placed by inverse kinematics over planted feet and, in golf, the
+    trail arm holding the club below the lead hand. Swings vary in tempo
+    (backswing:downswing about 3:1, 1.5-3 s in all), swing plane, backswing
+    length, stance and posture; a quarter of the golfers are left-handed.
+    Each take is filmed from a random position and passed through
+    :func:`simulate_kinect`.
+
+    Parameters
+    ----------
+    n_sequences : int, default=10
+        Number of sequences (takes).
+    action : {"golf", "throw"}, default="golf"
+        ``"throw"`` is an overhand football throw (paper Sec. 4.2.2).
+    n_subjects : int, default=None
+        Number of performers; each does a consecutive block of takes.
+        Default: one per four takes, ``ceil(n_sequences / 4)``.
+    left_handed : float, default=0.25
+        Share of left-handed performers (rounded to a whole number of them).
+    hold_before, hold_after : float or (float, float), default=(1.5, 3.2) and (1.2, 2.6)
+        Seconds of the held first pose (address) and last pose (finish), with
+        natural sway; a pair draws uniformly per sequence. The defaults give
+        sequences of about 195 frames at 30 fps, as in the paper's
+        correction set.
+    view_range : (float, float), default=(-120, 120)
+        Range of the person's yaw relative to the sensor, degrees (paper Sec. 2).
+    distance_range : (float, float), default=(2.0, 3.5)
+        Sensor-to-person distance, metres.
+    camera_height_range : (float, float), default=(0.7, 1.3)
+        Sensor height above the floor, metres.
+    height_range : (float, float), default=(1.50, 1.95)
+        Performers' statures, metres.
+    frame_rate : float, default=30.0
+    random_state : int, RandomState instance, Generator or None, default=None
+        Seed of every random choice; the same seed gives bit-identical output.
+
+    Returns
+    -------
+    data : :class:`~sklearn.utils.Bunch`
+        ``X`` (n_frames, 80) simulated tracker rows; ``y`` (n_frames, 60)
+        ground truth in sensor space; ``tags`` (n_frames,) stage in [0, 1];
+        ``groups`` sequence ids (rows in time order); ``subject``;
+        ``view_angle`` (degrees, 0 frontal, +90 right side seen);
+        ``left_handed``; ``frame`` (index within the sequence); ``cameras``
+        (one :class:`Camera` per sequence); ``heights`` (stature per
+        sequence); ``keyframes`` (name -> tag); ``frame_rate``; ``action``;
+        ``joint_names``; ``DESCR``.
+
+    See Also
+    --------
+    simulate_kinect : The tracker error model on its own.
+    load_paper_splits : The paper's training and test sets.
+
+    Examples
+    --------
+    >>> from skpose.datasets import make_swings
+    >>> data = make_swings(n_sequences=2, hold_before=0.5, hold_after=0.5, random_state=0)
+    >>> data.X.shape[1], data.y.shape[1]
+    (80, 60)
+    >>> sorted(set(data.groups.tolist()))
+    [0, 1]
+    >>> float(data.tags.min()), float(data.tags.max())
+    (0.0, 1.0)
+    >>> data.keyframes["front swing"]
+    0.95
+    """
+    n_sequences = check_count(n_sequences, "n_sequences")
+    act = check_action(action)
+    if n_subjects is None:
+        n_subjects = math.ceil(n_sequences / 4)
+    n_subjects = check_count(n_subjects, "n_subjects")
+    if n_subjects > n_sequences:
+        raise ValueError(f"n_subjects ({n_subjects}) cannot exceed n_sequences ({n_sequences}).")
+    settings = Settings(
+        n_subjects=n_subjects,
+        left_handed=check_share(left_handed, "left_handed"),
+        hold_before=check_range(hold_before, "hold_before", 0.0, 600.0),
+        hold_after=check_range(hold_after, "hold_after", 0.0, 600.0),
+        view_range=check_range(view_range, "view_range", -180.0, 180.0),
+        distance_range=check_range(distance_range, "distance_range", 0.8, 8.0),
+        camera_height_range=check_range(camera_height_range, "camera_height_range", 0.0, 3.0),
+        height_range=check_range(height_range, "height_range", 1.0, 2.3),
+        frame_rate=check_frame_rate(frame_rate),
+    )
+    plans = plan_sequences(act, n_sequences, settings, seed_sequence(random_state))
+    data = render(act, plans, settings.frame_rate)
+    data.update(
+        keyframes=dict(zip(act.keyframe_names, act.tags.tolist())),
+        frame_rate=settings.frame_rate,
+        action=action,
+        joint_names=KINECT20.joint_names,
+        DESCR=_describe(action, n_sequences, len(data.tags), n_subjects),
+    )
+    return data
