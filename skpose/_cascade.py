@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from numbers import Integral
+from numbers import Integral, Real
 
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
@@ -42,8 +42,14 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
         The paper's L.
     cv : int, cross-validation generator, iterable or None, default=None
         ``None`` trains on in-sample predictions, as the paper does. An int is
-        the number of folds: ``GroupKFold`` when ``groups`` are given, else
-        ``KFold``.
+        the number of folds: ``GroupKFold`` when ``groups`` are given (at most
+        one fold per sequence), else ``KFold`` over contiguous blocks of rows.
+    learning_rate : float in (0, 1], default=1.0
+        Shrinkage :math:`\\nu` of every later layer's correction,
+        :math:`CT^{(i+1)} = CT^{(i)} + \\nu \\lambda(ST) f^{(i)}`; 1 is Eq. 11.
+        Out-of-fold training learns real residuals, which a full step
+        over-corrects on new sequences; ``cv=3, learning_rate=0.5`` is a good
+        start.
 
     Attributes
     ----------
@@ -69,12 +75,14 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
         "estimator": [HasMethods(["fit", "predict"]), None],
         "n_layers": [Interval(Integral, 1, None, closed="left")],
         "cv": ["cv_object", None],
+        "learning_rate": [Interval(Real, 0, 1, closed="right")],
     }
 
-    def __init__(self, estimator=None, n_layers=2, *, cv=None):
+    def __init__(self, estimator=None, n_layers=2, *, cv=None, learning_rate=1.0):
         self.estimator = estimator
         self.n_layers = n_layers
         self.cv = cv
+        self.learning_rate = learning_rate
 
     def _base(self):
         if self.estimator is None:
@@ -116,7 +124,9 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
         cv = None
         if self.cv is not None:
             if isinstance(self.cv, Integral):
-                cv = GroupKFold(self.cv) if groups is not None else KFold(self.cv)
+                n_groups = 0 if groups is None else np.unique(groups).size
+                # fewer sequences than folds: as many folds as sequences, or time blocks
+                cv = GroupKFold(min(self.cv, n_groups)) if n_groups >= 2 else KFold(self.cv)
             else:
                 cv = check_cv(self.cv)
         self.estimators_ = []
@@ -126,8 +136,15 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
             est = clone(base).fit(Xi, y)
             self.estimators_.append(est)
             if layer + 1 < self.n_layers:
-                current = est.predict(Xi) if cv is None else self._out_of_fold(base, Xi, y, groups, cv)
+                step = est.predict(Xi) if cv is None else self._out_of_fold(base, Xi, y, groups, cv)
+                current = self._shrink(current, step)
         return self
+
+    def _shrink(self, current, step):
+        # layer 0 takes its full prediction; later layers a fraction of their correction
+        if current is None or self.learning_rate == 1.0:
+            return step
+        return current + self.learning_rate * (step - current)
 
     @staticmethod
     def _out_of_fold(base, X, y, groups, cv):
@@ -147,7 +164,7 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
     def _run(self, X, layers):
         current = None
         for est in layers:
-            current = est.predict(self._layer_input(X, current))
+            current = self._shrink(current, est.predict(self._layer_input(X, current)))
             yield current
 
     def staged_predict(self, X):
@@ -155,7 +172,7 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
 
         Parameters
         ----------
-        X : array-like of shape (n_samples, n_features_in_)
+        X : array-like of shape (n_samples, `n_features_in_`)
 
         Yields
         ------
@@ -168,7 +185,7 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
 
         Parameters
         ----------
-        X : array-like of shape (n_samples, n_features_in_)
+        X : array-like of shape (n_samples, `n_features_in_`)
 
         Returns
         -------
@@ -183,7 +200,7 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
 
         Parameters
         ----------
-        X : array-like of shape (n_samples, n_features_in_)
+        X : array-like of shape (n_samples, `n_features_in_`)
 
         Returns
         -------
@@ -194,7 +211,10 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
         current = None
         for current in self._run(X, self.estimators_[:-1]):
             pass
-        return Candidates(*self.estimators_[-1].predict_candidates(self._layer_input(X, current)))
+        values, scale = self.estimators_[-1].predict_candidates(self._layer_input(X, current))
+        if current is not None and self.learning_rate != 1.0:
+            values = current[:, None, :] + self.learning_rate * (values - current[:, None, :])
+        return Candidates(values, scale)
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()

@@ -1,9 +1,11 @@
 """Optional compiled kernels (numba), used when installed: ``pip install 'skpose[fast]'``.
 
-The numpy/scikit-learn code paths are the reference; each kernel here computes
-the same thing in the same order (tests check they agree exactly), so results
-do not depend on whether numba is present. Set ``SKPOSE_DISABLE_NUMBA=1`` to
-use the reference paths.
+The numpy/scikit-learn code paths are the reference. The tree kernels reach
+the same leaves and accumulate in the same order, so they agree bit for bit;
+the compiled minimiser runs the same algorithm as :mod:`skpose._energy` with
+direct (not Gram) distances, so it agrees to rounding (tests check both). A
+model uses one path for every frame, so ``stream()`` still equals
+``predict``. Set ``SKPOSE_DISABLE_NUMBA=1`` to use the reference paths.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import os
 
 import numpy as np
 
-__all__ = ["available", "leaf_rows", "leaf_mean"]
+__all__ = ["available", "energy_available", "leaf_rows", "leaf_mean", "minimize_frames"]
 
 _KERNELS = None
 
@@ -77,4 +79,286 @@ def leaf_mean(values, rows):
     """Mean of the gathered leaf values over trees, accumulated tree by tree in float64."""
     out = np.empty((rows.shape[0], values.shape[1]))
     _KERNELS[1](values, rows, out)
+    return out
+
+
+def _build_energy(numba):
+    njit = numba.njit(cache=True, nogil=True)
+
+    @njit
+    def energy(y, C, inv_s2, alpha, b, prior, has_prior):
+        K, d = C.shape
+        low = np.inf
+        q = np.empty(K)
+        for k in range(K):
+            s = 0.0
+            for j in range(d):
+                t = y[j] - C[k, j]
+                s += t * t
+            q[k] = s * inv_s2
+            if q[k] < low:
+                low = q[k]
+        total = 0.0
+        for k in range(K):
+            total += np.exp(low - q[k])
+        e = alpha * (low - np.log(total / K))
+        if has_prior:
+            s = 0.0
+            for j in range(d):
+                t = y[j] - prior[j]
+                s += t * t
+            e += b * s
+        return e
+
+    @njit
+    def step(y, C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, out):
+        """One MM step into ``out``; returns the energy at ``y``."""
+        K, d = C.shape
+        q = np.empty(K)
+        low = np.inf
+        for k in range(K):
+            s = 0.0
+            for j in range(d):
+                t = y[j] - C[k, j]
+                s += t * t
+            q[k] = s * inv_s2
+            if q[k] < low:
+                low = q[k]
+        total = 0.0
+        for k in range(K):
+            q[k] = np.exp(low - q[k])
+            total += q[k]
+        e = alpha * (low - np.log(total / K))
+        for j in range(d):
+            m = 0.0
+            for k in range(K):
+                m += q[k] * C[k, j]
+            out[j] = m / total
+        if has_prior:
+            s = 0.0
+            for j in range(d):
+                t = y[j] - prior[j]
+                s += t * t
+                out[j] = (a * out[j] + b * prior[j]) / (a + b)
+            e += b * s
+        if has_bounds:
+            for j in range(d):
+                out[j] = min(max(out[j], lo[j]), hi[j])
+        return e
+
+    @njit
+    def iterate(Y, C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, tol, max_iter, merge):
+        """SQUAREM-accelerated MM from every row of Y (starts), in place."""
+        S, d = Y.shape
+        sigma = 1.0 / np.sqrt(inv_s2)
+        live = np.ones(S, dtype=np.bool_)
+        x1 = np.empty(d)
+        x2 = np.empty(d)
+        xs = np.empty(d)
+        x3 = np.empty(d)
+        es_all = np.zeros(S)
+        for _ in range(max(1, max_iter // 3)):
+            any_live = False
+            for s in range(S):
+                if not live[s]:
+                    continue
+                any_live = True
+                x0 = Y[s]
+                step(x0, C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, x1)
+                e1 = step(x1, C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, x2)
+                nr = 0.0
+                nv = 0.0
+                for j in range(d):
+                    r = x1[j] - x0[j]
+                    v = x2[j] - 2.0 * x1[j] + x0[j]
+                    nr += r * r
+                    nv += v * v
+                nr = np.sqrt(nr)
+                nv = np.sqrt(nv)
+                st = -max(nr / nv if nv > 0 else 1.0, 1.0)
+                for j in range(d):
+                    r = x1[j] - x0[j]
+                    v = x2[j] - 2.0 * x1[j] + x0[j]
+                    xs[j] = x0[j] - 2.0 * st * r + st * st * v
+                    if has_bounds:
+                        xs[j] = min(max(xs[j], lo[j]), hi[j])
+                es = step(xs, C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, x3)
+                if es > e1:
+                    step(x2, C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, x3)
+                moved = 0.0
+                for j in range(d):
+                    moved = max(moved, abs(x3[j] - x0[j]))
+                    Y[s, j] = x3[j]
+                es_all[s] = es
+                if moved <= tol * sigma:
+                    live[s] = False
+            if not any_live:
+                break
+            if merge and S > 1:
+                radius2 = (0.25 * sigma) ** 2
+                for s in range(S):
+                    if not live[s]:
+                        continue
+                    for t in range(S):
+                        if t == s or not live[t]:
+                            continue
+                        better = es_all[t] < es_all[s] or (es_all[t] == es_all[s] and t < s)
+                        if not better:
+                            continue
+                        dist = 0.0
+                        for j in range(d):
+                            u = Y[s, j] - Y[t, j]
+                            dist += u * u
+                        if dist < radius2:
+                            live[s] = False
+                            break
+
+    @njit
+    def minimize(C_all, inv_all, prior_all, has_prior, alpha, lo_all, hi_all, has_bounds, tol, max_iter,
+                 every, keep, out):
+        n, K, d = C_all.shape
+        for i in range(n):
+            C = np.empty((K, d))
+            centre = np.zeros(d)
+            for k in range(K):
+                for j in range(d):
+                    centre[j] += C_all[i, k, j]
+            for j in range(d):
+                centre[j] /= K
+            for k in range(K):
+                for j in range(d):
+                    C[k, j] = C_all[i, k, j] - centre[j]
+            inv_s2 = inv_all[i]
+            a = alpha * inv_s2
+            b = 1.0 - alpha if has_prior else 0.0
+            prior = np.empty(d)
+            lo = np.empty(d)
+            hi = np.empty(d)
+            for j in range(d):
+                prior[j] = (prior_all[i, j] - centre[j]) if has_prior else 0.0
+                lo[j] = lo_all[j] - centre[j] if has_bounds else 0.0
+                hi[j] = hi_all[j] - centre[j] if has_bounds else 0.0
+            if d == 1:
+                out[i, 0] = _min_1d(C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, tol, max_iter) + centre[0]
+                continue
+            # starts: minimisers of the quadratic parts around the mean (0) and each candidate
+            starts = np.empty((K + 1, d))
+            for s in range(K + 1):
+                for j in range(d):
+                    c = 0.0 if s == 0 else C[s - 1, j]
+                    v = (a * c + b * prior[j]) / (a + b) if has_prior else c
+                    if has_bounds:
+                        v = min(max(v, lo[j]), hi[j])
+                    starts[s, j] = v
+            r1 = 0.0
+            r2 = 0.0
+            for k in range(K):
+                s2 = 0.0
+                for j in range(d):
+                    s2 += C[k, j] * C[k, j]
+                if s2 > r1:
+                    r2 = r1
+                    r1 = s2
+                elif s2 > r2:
+                    r2 = s2
+            half = 0.5 * (np.sqrt(r1) + np.sqrt(r2)) if K > 1 else np.sqrt(r1)
+            convex = a * (1.0 - 2.0 * half * half * inv_s2) + b >= 0.0
+            if convex and not every:
+                Y = starts[:1].copy()
+            elif every:
+                Y = starts.copy()
+            else:
+                e0 = np.empty(K)
+                for k in range(K):
+                    e0[k] = energy(starts[k + 1], C, inv_s2, alpha, b, prior, has_prior)
+                order = np.argsort(e0, kind="mergesort")
+                m = min(keep, K + 1)
+                Y = np.empty((m, d))
+                Y[0] = starts[0]
+                for s in range(1, m):
+                    Y[s] = starts[order[s - 1] + 1]
+            iterate(Y, C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, tol, max_iter,
+                    not every and Y.shape[0] > 1)
+            best = 0
+            e_best = np.inf
+            for s in range(Y.shape[0]):
+                e = energy(Y[s], C, inv_s2, alpha, b, prior, has_prior)
+                if e < e_best:
+                    e_best = e
+                    best = s
+            for j in range(d):
+                out[i, j] = Y[best, j] + centre[j]
+
+    @njit
+    def _min_1d(C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, tol, max_iter):
+        K = C.shape[0]
+        low = C[0, 0]
+        high = C[0, 0]
+        for k in range(K):
+            low = min(low, C[k, 0])
+            high = max(high, C[k, 0])
+        if has_prior:
+            low = min(low, prior[0])
+            high = max(high, prior[0])
+        if has_bounds:
+            low = min(max(low, lo[0]), hi[0])
+            high = min(max(high, lo[0]), hi[0])
+        sigma = 1.0 / np.sqrt(inv_s2)
+        n_grid = min(int(np.ceil((high - low) / (0.25 * sigma))) + 1, 4097)
+        stepw = (high - low) / max(n_grid - 1, 1)
+        grid = np.empty(n_grid)
+        e = np.empty(n_grid)
+        y = np.empty(1)
+        for g in range(n_grid):
+            grid[g] = low + g * stepw
+            y[0] = grid[g]
+            e[g] = energy(y, C, inv_s2, alpha, b, prior, has_prior)
+        order = np.argsort(e, kind="mergesort")
+        m = min(3, n_grid)
+        Y = np.empty((m, 1))
+        for s in range(m):
+            Y[s, 0] = grid[order[s]]
+        iterate(Y, C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, tol, max_iter, False)
+        best = 0
+        e_best = np.inf
+        for s in range(m):
+            ev = energy(Y[s], C, inv_s2, alpha, b, prior, has_prior)
+            if ev < e_best:
+                e_best = ev
+                best = s
+        return Y[best, 0]
+
+    return minimize
+
+
+_ENERGY = None
+
+
+def energy_available():
+    """Whether the compiled minimiser can be used."""
+    global _ENERGY
+    if not available():
+        return False
+    if _ENERGY is None:
+        import numba
+
+        _ENERGY = _build_energy(numba)
+    return True
+
+
+def minimize_frames(C, inv_s2, prior, alpha, bounds, tol, max_iter, starts="auto", keep=8):
+    """Compiled twin of :func:`skpose._energy.minimize_frames` (same algorithm, per frame)."""
+    if not energy_available():
+        raise RuntimeError("the compiled minimiser needs numba: pip install 'skpose[fast]'")
+    n, K, d = C.shape
+    out = np.empty((n, d))
+    has_prior = prior is not None
+    has_bounds = bounds is not None
+    lo = np.full(d, bounds[0] if has_bounds else 0.0)
+    hi = np.full(d, bounds[1] if has_bounds else 0.0)
+    _ENERGY(
+        np.ascontiguousarray(C), np.ascontiguousarray(inv_s2, dtype=np.float64),
+        np.ascontiguousarray(prior) if has_prior else np.zeros((n, d)), has_prior, float(alpha),
+        lo, hi, has_bounds, float(tol), int(max_iter), starts == "all", int(keep), out,
+    )
     return out

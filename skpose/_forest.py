@@ -6,6 +6,7 @@ import numpy as np
 from sklearn.ensemble import RandomForestRegressor
 from sklearn.utils._param_validation import StrOptions
 
+from ._compact import compact_forest
 from ._leaves import LeafTable
 from ._normalizer import SkeletonNormalizer
 from ._offset import _BaseOffsetRegressor
@@ -50,7 +51,11 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
     min_samples_split : int or float, default=2
     min_samples_leaf : int or float, default=5
         The paper's leaf size :math:`\\kappa`.
-    max_features : {"sqrt", "log2"}, int, float or None, default=1.0
+    max_features : {"sqrt", "log2"}, int, float or None, default=0.5
+        Fraction of the H(ST) features tried at each split. Half of them gives
+        more diverse trees than all (scikit-learn's default): on the
+        paper-sized generated correction set, msJE 1.549 instead of 1.650 at
+        half the fitting time (``benchmarks/paper.py`` reports both).
     max_samples : int or float, default=None
     bootstrap : bool, default=True
     include_confidence : bool, default=True
@@ -108,7 +113,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         max_depth=None,
         min_samples_split=2,
         min_samples_leaf=5,
-        max_features=1.0,
+        max_features=0.5,
         max_samples=None,
         bootstrap=True,
         include_confidence=True,
@@ -149,3 +154,16 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
     @property
     def feature_importances_(self):
         return self.forest_.feature_importances_
+
+    def __getstate__(self):
+        state = dict(super().__getstate__())  # Python 3.11 hands over the live __dict__
+        if "forest_" in state:
+            # leaf values only (see skpose._compact); the leaf table is rebuilt on load
+            state["forest_"] = compact_forest(state["forest_"])
+            state.pop("leaf_table_", None)
+        return state
+
+    def __setstate__(self, state):
+        super().__setstate__(state)
+        if "forest_" in state:
+            self.leaf_table_ = LeafTable(self.forest_)

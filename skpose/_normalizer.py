@@ -61,7 +61,7 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
         Number of input columns seen in :meth:`fit`.
     n_references_ : int
         Reference skeletons per row seen in :meth:`fit`.
-    feature_names_in_ : ndarray of shape (n_features_in_,)
+    feature_names_in_ : ndarray of shape (`n_features_in_`,)
         Input column names, when ``X`` had string column names.
 
     See Also
@@ -121,7 +121,7 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
 
         Parameters
         ----------
-        X : array-like of shape (n_samples, n_features_in_)
+        X : array-like of shape (n_samples, `n_features_in_`)
 
         Returns
         -------

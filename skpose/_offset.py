@@ -125,7 +125,7 @@ class _BaseOffsetRegressor(RegressorMixin, BaseEstimator):
 
         Parameters
         ----------
-        X : array-like of shape (n_samples, n_features_in_)
+        X : array-like of shape (n_samples, `n_features_in_`)
 
         Returns
         -------
@@ -139,7 +139,7 @@ class _BaseOffsetRegressor(RegressorMixin, BaseEstimator):
 
         Parameters
         ----------
-        X : array-like of shape (n_samples, n_features_in_)
+        X : array-like of shape (n_samples, `n_features_in_`)
 
         Returns
         -------
@@ -160,7 +160,7 @@ class _BaseOffsetRegressor(RegressorMixin, BaseEstimator):
 
         Parameters
         ----------
-        X : array-like of shape (n_samples, n_features_in_)
+        X : array-like of shape (n_samples, `n_features_in_`)
         y_candidate : array-like of shape (n_samples, 60) or (n_samples, Q, 60)
             Skeletons at which to evaluate the density of each frame.
         bandwidth : float

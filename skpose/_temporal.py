@@ -17,6 +17,7 @@ from sklearn.utils.metadata_routing import (
 )
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+from . import _fastpath
 from ._candidates import candidate_source
 from ._causal import SequenceModelMixin, run_causal
 from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smooth_offline
@@ -194,7 +195,7 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         """The bandwidth whose broad-regime smoothing gain suits the training motion.
 
         For a wide kernel the energy is nearly quadratic and the causal optimum is
-        exponential smoothing of the mean, :math:`y_i = K \bar c_i + (1 - K) y_{i-1}`
+        exponential smoothing of the mean, :math:`y_i = K \\bar c_i + (1 - K) y_{i-1}`
         with gain :math:`K = a / (a + b)`. For targets moving by about :math:`v`
         per frame under prediction noise of variance :math:`r`, the error of such
         a filter is :math:`v^2 (1 - K)^2 / K^2` (lag) plus :math:`r K / (2 - K)`
@@ -269,9 +270,10 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
 
     def _next(self, inputs, state):
         C, inv_s2 = inputs
-        y = minimize_frames(
-            C, inv_s2, state[0], float(self.alpha), self._bounds(), float(self.tol), int(self.max_iter)
-        )
+        # The compiled twin when numba is installed, for every frame alike, so a
+        # stream and a batch take the same path (the numpy code is the reference).
+        solve = _fastpath.minimize_frames if _fastpath.energy_available() else minimize_frames
+        y = solve(C, inv_s2, state[0], float(self.alpha), self._bounds(), float(self.tol), int(self.max_iter))
         return y, (y,)
 
     def _run(self, inputs, groups):

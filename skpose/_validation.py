@@ -141,7 +141,7 @@ def unflatten_skeleton(X, skeleton="kinect20"):
     Parameters
     ----------
     X : array-like of shape (n_frames, 60) or (n_frames, 80)
-        Flat rows (see :doc:`data-format`).
+        Flat rows (see :doc:`/data-format`).
     skeleton : str or Skeleton, default="kinect20"
 
     Returns

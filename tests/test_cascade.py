@@ -66,3 +66,15 @@ def test_any_offset_estimator_can_be_a_layer():
     assert CascadeRegressor(knn).fit(X, Y).predict(X[:2]).shape == (2, 60)
     with pytest.raises(TypeError, match="offset estimators"):
         CascadeRegressor(KNeighborsRegressor()).fit(X, Y)
+
+
+def test_learning_rate_shrinks_later_corrections():
+    full = CascadeRegressor(_forest()).fit(X, Y)
+    half = CascadeRegressor(_forest(), learning_rate=0.5).fit(X, Y)
+    s_full = list(full.staged_predict(X[:6]))
+    s_half = list(half.staged_predict(X[:6]))
+    np.testing.assert_array_equal(s_full[0], s_half[0])
+    # in-sample training sees the same layer-0 output, so layer 1 is the same model
+    np.testing.assert_allclose(s_half[1], s_half[0] + 0.5 * (s_full[1] - s_full[0]), atol=1e-12)
+    values, _ = half.predict_candidates(X[:6])
+    np.testing.assert_allclose(values.mean(axis=1), half.predict(X[:6]), atol=1e-6)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numbers
 
+import numpy as np
+
 from sklearn.utils import Bunch
 
 from ._checks import check_action
@@ -25,7 +27,7 @@ PAPER_PROTOCOL = {
 _SEQUENCES_PER_SUBJECT = 4
 
 
-def load_paper_splits(*, scale=1.0, action="golf", random_state=0):
+def load_paper_splits(*, scale=1.0, action="golf", subjects="disjoint", random_state=0):
     """Generated stand-ins for the paper's correction and tagging data sets.
 
     The paper's data (Kinect skeletons with motion capture) is not public;
@@ -51,6 +53,12 @@ def load_paper_splits(*, scale=1.0, action="golf", random_state=0):
         n))`` sequences and the paper's average number of frames per
         sequence (0.1 gives a quick set of about 3,200 frames).
     action : {"golf", "throw"}, default="golf"
+    subjects : {"disjoint", "shared"}, default="disjoint"
+        ``"disjoint"``: every performer appears in one set only (a new player
+        in front of the sensor). ``"shared"``: each performer's takes are dealt
+        at random between training and test, so test golfers have training
+        swings too — likely closer to the paper's data, whose split is by
+        sequence only.
     random_state : int, RandomState instance, Generator or None, default=0
 
     Returns
@@ -77,29 +85,49 @@ def load_paper_splits(*, scale=1.0, action="golf", random_state=0):
     if isinstance(scale, bool) or not isinstance(scale, numbers.Real) or not 0 < scale <= 10:
         raise ValueError(f"scale must be a number in (0, 10], got {scale!r}.")
     act = check_action(action)
+    if subjects not in ("disjoint", "shared"):
+        raise ValueError(f"subjects must be 'disjoint' or 'shared', got {subjects!r}.")
     seed = seed_sequence(random_state)
-    out = Bunch(frame_rate=Settings.frame_rate, action=action)
+    out = Bunch(frame_rate=Settings.frame_rate, action=action, subjects=subjects)
     next_subject, next_group = 0, 0
     lines = []
     for (part, spec), part_seed in zip(PAPER_PROTOCOL.items(), seed.spawn(len(PAPER_PROTOCOL))):
         bunch = Bunch()
-        for (subset, (n_paper, frames_paper)), ss in zip(
-            ((k, spec[k]) for k in ("train", "test")), part_seed.spawn(2)
-        ):
+        sizes = {}
+        for subset in ("train", "test"):
+            n_paper, frames_paper = spec[subset]
             n = max(1, int(round(scale * n_paper)))
-            total = int(round(frames_paper * n / n_paper))
-            n_subjects = -(-n // _SEQUENCES_PER_SUBJECT)
-            settings = Settings(
-                n_subjects=n_subjects, hold_before=spec["hold_before"], hold_after=spec["hold_after"],
-            )
-            plans = plan_sequences(act, n, settings, ss, first_subject=next_subject)
-            plans = fit_frame_total(plans, total, settings.frame_rate)
-            data = render(act, plans, settings.frame_rate, first_group=next_group)
+            sizes[subset] = (n, int(round(frames_paper * n / n_paper)))
+        subset_seeds = part_seed.spawn(3)
+        if subjects == "disjoint":
+            drawn = {}
+            for subset, ss in zip(("train", "test"), subset_seeds):
+                n = sizes[subset][0]
+                n_subjects = -(-n // _SEQUENCES_PER_SUBJECT)
+                settings = Settings(n_subjects=n_subjects, hold_before=spec["hold_before"],
+                                    hold_after=spec["hold_after"])
+                drawn[subset] = plan_sequences(act, n, settings, ss, first_subject=next_subject)
+                next_subject += n_subjects
+        else:
+            # every performer's takes are dealt at random between training and test
+            n_all = sizes["train"][0] + sizes["test"][0]
+            n_subjects = -(-n_all // _SEQUENCES_PER_SUBJECT)
+            settings = Settings(n_subjects=n_subjects, hold_before=spec["hold_before"],
+                                hold_after=spec["hold_after"])
+            plans = plan_sequences(act, n_all, settings, subset_seeds[0], first_subject=next_subject)
+            order = np.random.default_rng(subset_seeds[2]).permutation(n_all)
+            drawn = {"train": [plans[i] for i in sorted(order[: sizes["train"][0]])],
+                     "test": [plans[i] for i in sorted(order[sizes["train"][0]:])]}
             next_subject += n_subjects
+        for subset in ("train", "test"):
+            n, total = sizes[subset]
+            plans = fit_frame_total(drawn[subset], total, Settings.frame_rate)
+            data = render(act, plans, Settings.frame_rate, first_group=next_group)
             next_group += n
             for key in ("X", "y", "tags", "groups", "subject", "view_angle"):
                 bunch[f"{key}_{subset}"] = data[key]
-            lines.append(f"{part}/{subset}: {n} sequences, {total} frames, {n_subjects} subjects")
+            lines.append(f"{part}/{subset}: {n} sequences, {total} frames, "
+                         f"{len(set(data['subject']))} subjects")
         out[part] = bunch
     out["DESCR"] = (
         f"Paper-protocol splits of generated {action} data (Shen et al. 2012, Sec. 4), scale {scale}.\n"

@@ -1,0 +1,682 @@
+"""Reproduce the experiments of Shen et al. (CVPR 2012) on skpose's generated data.
+
+    python benchmarks/paper.py            # paper-sized data (about 20 minutes on 2 cores)
+    python benchmarks/paper.py --quick    # a quarter of the test data, lighter sweeps
+
+Writes ``DIR/paper.md`` (tables beside the paper's numbers), ``DIR/paper.json``
+and PNG figures (with matplotlib, ``pip install 'skpose[plot]'``) to ``--out``
+(default ``results/``), and prints the tables. Every figure of the paper's
+Sec. 4 is rebuilt: Fig. 6(a)-(b), 7, 8(a)-(c), 9, the throw action of
+Sec. 4.2.2 and Table 1 (run time on this machine).
+
+The smoother's bandwidth h and weight alpha are chosen as in the paper: by
+grid search on a hold-out validation split of the training sequences (the
+forest is fitted once on the rest and frozen, ``sklearn.frozen.FrozenEstimator``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import json
+import platform
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import sklearn
+from sklearn.frozen import FrozenEstimator
+from sklearn.model_selection import GridSearchCV, GroupShuffleSplit, PredefinedSplit
+
+import skpose
+from skpose import (
+    CascadeRegressor,
+    HoltFilter,
+    OffsetForestRegressor,
+    OneEuroFilter,
+    TemporalSmoother,
+    baselines,
+)
+from skpose.datasets import load_paper_splits, make_swings
+from skpose.metrics import mean_sum_joint_error, per_joint_error, sum_joint_errors, tag_rms_error
+
+# The paper's numbers (Sec. 4.1.2, 4.2.2, Table 1). RFRA is shown only as a bar.
+PAPER = {
+    "skeleton": {
+        "Input": 2.3039, "K-SYS": 2.0716, "RFRA": None, "GPR": 1.7498, "SVR": 1.6084,
+        "RFR": 1.5866, "RFRT": 1.5831, "RFRC": 1.5766, "RFRCT": 1.5757,
+    },
+    "occlusion_reduction": {"with occlusion": 0.44, "without occlusion": 0.16},
+    "tag": {
+        "K-SYS": 0.1376, "KNNS": 0.1451, "GPR": 0.1563, "SVR": 0.1426, "LR": 0.1806,
+        "RFR": 0.1406, "RFRT": 0.1164,
+    },
+    "throw": {"K-SYS": 0.0883, "RFRT": 0.0791},
+    "runtime_ms_per_frame": {
+        "RFR (skeleton)": {"10": 6.6, "20": 11.8, "30": 17.2},
+        "RFRT (tag)": {"10": 5.9, "20": 8.8, "30": 11.8},
+    },
+    "hyperparameters": {"h_D": 0.01, "h_tag": 0.03, "alpha": 0.5},
+}
+
+# "auto" is not in the grids: with a frozen base it would measure the residual on
+# the base's own training rows; it is evaluated on its own (cross-fitted) instead.
+SKELETON_GRID = {"bandwidth": [0.01, 0.03, 0.1, 0.3, 0.5, 1.0, 2.0], "alpha": [0.3, 0.5, 0.7]}
+TAG_GRID = {"bandwidth": [0.01, 0.03, 0.1, 0.3, 1.0], "alpha": [0.3, 0.5, 0.7, 0.9]}
+QUICK_GRID = {"bandwidth": [0.03, 0.3, 1.0], "alpha": [0.3, 0.5]}
+
+
+class Progress:
+    """Timestamped progress lines on stderr."""
+
+    def __init__(self):
+        self.start = time.perf_counter()
+
+    def __call__(self, message):
+        print(f"[{time.perf_counter() - self.start:7.1f}s] {message}", file=sys.stderr, flush=True)
+
+
+def _config(quick, random_state, n_jobs):
+    return {
+        "quick": quick,
+        "random_state": random_state,
+        "n_jobs": n_jobs,
+        # quick: the paper's training sets, a quarter of the test sequences
+        "test_fraction": 0.25 if quick else 1.0,
+        "n_estimators": 50,
+        "min_samples_leaf": 5,
+        "n_layers": 2,
+        "gpr_max_train": 300 if quick else 1000,
+        "svr_max_train": 800 if quick else 3720,
+        "trees_sweep": [1, 10, 50] if quick else [1, 5, 10, 20, 30, 50],
+        "leaf_sweep": [5, 20] if quick else [1, 2, 5, 10, 20, 40],
+        "sweep_cascade": not quick,
+        "fold_repeats": 1 if quick else 5,
+        "train_folds": [4, 6, 8],
+        "throw_scale": 0.25 if quick else 0.5,
+        "skeleton_grid": QUICK_GRID if quick else SKELETON_GRID,
+        "tag_grid": QUICK_GRID if quick else TAG_GRID,
+        "runtime_frames": 100 if quick else 400,
+        "coverage_sizes": [19, 76] if quick else [19, 76, 304],
+        "coverage_test": 10 if quick else 40,
+        "validation_fraction": 0.3,
+        "skpose": skpose.__version__,
+        "sklearn": sklearn.__version__,
+        "numpy": np.__version__,
+        "python": platform.python_version(),
+        "machine": platform.platform(),
+    }
+
+
+def _subsample_sequences(X, y, groups, max_rows, random_state):
+    """Whole training sequences, drawn until about max_rows frames (GPR is O(n^3))."""
+    if len(X) <= max_rows:
+        return X, y, groups
+    rng = np.random.default_rng(random_state)
+    keep, total = [], 0
+    for g in rng.permutation(np.unique(groups)):
+        if total >= max_rows:
+            break
+        keep.append(g)
+        total += int(np.sum(groups == g))
+    mask = np.isin(groups, keep)
+    return X[mask], y[mask], groups[mask]
+
+
+def _takes_groups(method):
+    return "groups" in inspect.signature(method).parameters
+
+
+def _fit_kwargs(model, groups):
+    return {"groups": groups} if _takes_groups(model.fit) else {}
+
+
+def _predict(model, X, groups):
+    return model.predict(X, groups=groups) if _takes_groups(model.predict) else model.predict(X)
+
+
+def tune_smoother(make_base, X, y, groups, grid, *, bounds=None, random_state=0, fraction=0.3):
+    """Grid search of (bandwidth, alpha) on a hold-out split of the training sequences.
+
+    The base model is fitted once on the other sequences and frozen; every grid
+    point only re-runs the smoother on the validation sequences.
+    """
+    split = GroupShuffleSplit(n_splits=1, test_size=fraction, random_state=random_state)
+    fit_rows, val_rows = next(split.split(X, y, groups))
+    base = make_base()
+    base.fit(X[fit_rows], y[fit_rows], **_fit_kwargs(base, groups[fit_rows]))
+    fold = np.full(len(X), -1)
+    fold[val_rows] = 0
+    with sklearn.config_context(enable_metadata_routing=True):
+        search = GridSearchCV(
+            TemporalSmoother(FrozenEstimator(base), bounds=bounds), grid, cv=PredefinedSplit(fold), refit=False
+        ).fit(X, y, groups=groups)
+    params = search.best_params_
+    table = [
+        {"bandwidth": p["bandwidth"], "alpha": p["alpha"], "score": float(s)}
+        for p, s in zip(search.cv_results_["params"], search.cv_results_["mean_test_score"])
+    ]
+    return params, table
+
+
+def _occlusion_reduction(y, X, pred):
+    """Error reduction on inferred (occluded) joints and on tracked ones.
+
+    Per joint: nearly every simulated frame has some inferred joint, so a split
+    of whole frames would leave no "without occlusion" set.
+    """
+    occluded = X[:, 60:80] < 0.5
+    base = per_joint_error(y, X[:, :60])
+    err = per_joint_error(y, pred)
+    out = {}
+    for name, mask in (("with occlusion", occluded), ("without occlusion", ~occluded)):
+        out[name] = float(1.0 - err[mask].mean() / base[mask].mean()) if mask.any() else None
+    out["fraction of joints inferred"] = float(occluded.mean())
+    return out
+
+
+# ----------------------------------------------------------------------------- skeletons
+
+
+def skeleton_experiments(data, cfg, log):
+    c = data.correction
+    Xtr, ytr, gtr, Xte, yte, gte = c.X_train, c.y_train, c.groups_train, c.X_test, c.y_test, c.groups_test
+    rs, nj = cfg["random_state"], cfg["n_jobs"]
+    T, leaf = cfg["n_estimators"], cfg["min_samples_leaf"]
+    forest = lambda **kw: OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj, **kw)
+    paper_cascade = lambda: CascadeRegressor(forest(), n_layers=cfg["n_layers"])
+    oof_cascade = lambda: CascadeRegressor(forest(), n_layers=cfg["n_layers"], cv=3, learning_rate=0.5)
+    msje, preds, timing = {"Input": mean_sum_joint_error(yte, Xte[:, :60])}, {}, {}
+
+    def run(name, model, X_fit=Xtr, y_fit=ytr, g_fit=gtr):
+        t0 = time.perf_counter()
+        model.fit(X_fit, y_fit, **_fit_kwargs(model, g_fit))
+        t1 = time.perf_counter()
+        preds[name] = _predict(model, Xte, gte)
+        timing[name] = {"fit_s": t1 - t0, "predict_ms_per_frame": 1e3 * (time.perf_counter() - t1) / len(Xte)}
+        msje[name] = mean_sum_joint_error(yte, preds[name])
+        log(f"skeleton  {name:<22s} msJE {msje[name]:.4f}  (fit {t1 - t0:.1f}s)")
+        return model
+
+    log(f"skeleton  Input                  msJE {msje['Input']:.4f}  ({len(Xtr)} train / {len(Xte)} test frames)")
+    run("K-SYS", baselines.ksys_regressor())
+    run("RFRA", forest(target="absolute"))
+    Xg, yg, gg = _subsample_sequences(Xtr, ytr, gtr, cfg["gpr_max_train"], rs)
+    run("GPR", baselines.gpr_regressor(random_state=rs), Xg, yg, gg)
+    Xs, ys, gs = _subsample_sequences(Xtr, ytr, gtr, cfg["svr_max_train"], rs)
+    run("SVR", baselines.svr_regressor(n_jobs=nj), Xs, ys, gs)
+    run("KNN", baselines.knn_regressor())
+    rfr = run("RFR", forest())
+    rfrc = run("RFRC", paper_cascade())
+    rfrc_oof = run("RFRC (out-of-fold)", oof_cascade())
+
+    log("skeleton  tuning h_D and alpha on a hold-out split of the training sequences ...")
+    tuned = {}
+    makers = (("RFRT", forest), ("RFRCT", paper_cascade), ("RFRCT (out-of-fold)", oof_cascade))
+    for name, make in makers[:1] if cfg["quick"] else makers:
+        params, table = tune_smoother(make, Xtr, ytr, gtr, cfg["skeleton_grid"], random_state=rs,
+                                      fraction=cfg["validation_fraction"])
+        tuned[name] = {"chosen": params, "grid": table}
+        log(f"skeleton  {name}: chose bandwidth={params['bandwidth']}, alpha={params['alpha']}")
+    for name, _ in makers:  # quick mode: the RFRT choice serves the cascades too
+        tuned.setdefault(name, {"chosen": tuned["RFRT"]["chosen"], "grid": "same as RFRT (--quick)"})
+    bases = {"RFRT": rfr, "RFRCT": rfrc, "RFRCT (out-of-fold)": rfrc_oof}
+    for name, base in bases.items():
+        run(name, TemporalSmoother(FrozenEstimator(base), **tuned[name]["chosen"]))
+    run("RFRT (paper h=0.01, a=0.5)", TemporalSmoother(FrozenEstimator(rfr), bandwidth=0.01, alpha=0.5))
+    run("RFRT (auto h)", TemporalSmoother(forest(), alpha=0.5))
+    run("RFRT offline", TemporalSmoother(FrozenEstimator(rfr), mode="offline", **tuned["RFRT"]["chosen"]))
+    if not cfg["quick"]:
+        run("RFRCT offline (out-of-fold)", TemporalSmoother(
+            FrozenEstimator(rfrc_oof), mode="offline", **tuned["RFRCT (out-of-fold)"]["chosen"]))
+    run("One Euro (on ST)", OneEuroFilter())
+    run("Holt / Kinect SDK (on ST)", HoltFilter())
+    run("RFR + One Euro", OneEuroFilter(estimator=FrozenEstimator(rfr)))
+
+    occlusion = {name: _occlusion_reduction(yte, Xte, preds[name]) for name in ("RFR", "RFRCT", "RFRCT (out-of-fold)")}
+    return {
+        "msJE": msje, "timing": timing, "tuning": tuned, "occlusion_reduction": occlusion,
+        "_preds": preds, "_models": {"RFR": rfr, "RFRC": rfrc},
+    }
+
+
+def skeleton_sweeps(data, cfg, log):
+    """Fig. 7: msJE against the number of trees and the leaf size, RFR and RFRC."""
+    c = data.correction
+    rs, nj = cfg["random_state"], cfg["n_jobs"]
+    out = {"trees": {"x": cfg["trees_sweep"], "RFR": [], "RFRC": []},
+           "leaf_size": {"x": cfg["leaf_sweep"], "RFR": [], "RFRC": []}}
+    for key, values in (("trees", cfg["trees_sweep"]), ("leaf_size", cfg["leaf_sweep"])):
+        for v in values:
+            T = v if key == "trees" else cfg["n_estimators"]
+            leaf = v if key == "leaf_size" else cfg["min_samples_leaf"]
+            base = OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj)
+            models = [("RFR", base)]
+            if cfg["sweep_cascade"]:
+                models.append(("RFRC", CascadeRegressor(base, n_layers=cfg["n_layers"])))
+            for name, model in models:
+                model.fit(c.X_train, c.y_train)
+                out[key][name].append(mean_sum_joint_error(c.y_test, model.predict(c.X_test)))
+            log(f"fig 7     {key}={v}: " + "  ".join(f"{n} {out[key][n][-1]:.4f}" for n, _ in models))
+    return out
+
+
+def exemplar_coverage(cfg, log):
+    """Why K-SYS trails the input here: its error against the number of training swings.
+
+    K-SYS copies the nearest exemplar's ground truth; it needs training poses
+    close to every test pose. RFR regresses offsets and needs far fewer.
+    """
+    rs, nj = cfg["random_state"], cfg["n_jobs"]
+    test = make_swings(cfg["coverage_test"], random_state=rs + 1000)
+    out = {"train_sequences": cfg["coverage_sizes"], "Input": mean_sum_joint_error(test.y, test.X[:, :60]),
+           "K-SYS": [], "RFR": [], "train_frames": []}
+    for n in cfg["coverage_sizes"]:
+        train = make_swings(n, random_state=rs + n)
+        out["train_frames"].append(int(len(train.X)))
+        out["K-SYS"].append(mean_sum_joint_error(test.y, baselines.ksys_regressor().fit(train.X, train.y).predict(test.X)))
+        rfr = OffsetForestRegressor(cfg["n_estimators"], min_samples_leaf=cfg["min_samples_leaf"], random_state=rs, n_jobs=nj)
+        out["RFR"].append(mean_sum_joint_error(test.y, rfr.fit(train.X, train.y).predict(test.X)))
+        log(f"coverage  {n} training swings: K-SYS {out['K-SYS'][-1]:.4f}  RFR {out['RFR'][-1]:.4f}"
+            f"  (input {out['Input']:.4f})")
+    return out
+
+
+# ---------------------------------------------------------------------------------- tags
+
+
+def tag_experiments(data, cfg, log):
+    t = data.tagging
+    Xtr, ytr, gtr, Xte, yte, gte = t.X_train, t.tags_train, t.groups_train, t.X_test, t.tags_test, t.groups_test
+    rs, nj = cfg["random_state"], cfg["n_jobs"]
+    rfr_tag = lambda: baselines.rfr_tagger(cfg["n_estimators"], cfg["min_samples_leaf"], random_state=rs)
+    rms, preds = {}, {}
+
+    def run(name, model, X_fit=Xtr, y_fit=ytr, g_fit=gtr):
+        t0 = time.perf_counter()
+        model.fit(X_fit, y_fit, **_fit_kwargs(model, g_fit))
+        preds[name] = _predict(model, Xte, gte)
+        rms[name] = tag_rms_error(yte, preds[name])
+        log(f"tags      {name:<22s} RMS {rms[name]:.4f}  (fit {time.perf_counter() - t0:.1f}s)")
+        return model
+
+    run("K-SYS", baselines.ksys_tagger())
+    knn = baselines.knn_tagger()
+    params, _ = tune_smoother(lambda: baselines.knn_tagger(), Xtr, ytr, gtr, cfg["tag_grid"], bounds=(0.0, 1.0),
+                              random_state=rs, fraction=cfg["validation_fraction"])
+    run("KNNS", TemporalSmoother(knn, bounds=(0.0, 1.0), **params))
+    Xg, yg, gg = _subsample_sequences(Xtr, ytr, gtr, cfg["gpr_max_train"], rs)
+    run("GPR", baselines.gpr_tagger(random_state=rs), Xg, yg, gg)
+    run("SVR", baselines.svr_tagger())
+    run("LR", baselines.lr_tagger())
+    rfr = run("RFR", rfr_tag())
+    log("tags      tuning h_tag and alpha on a hold-out split of the training sequences ...")
+    params, table = tune_smoother(rfr_tag, Xtr, ytr, gtr, cfg["tag_grid"], bounds=(0.0, 1.0), random_state=rs,
+                                  fraction=cfg["validation_fraction"])
+    log(f"tags      RFRT: chose bandwidth={params['bandwidth']}, alpha={params['alpha']}")
+    run("RFRT", TemporalSmoother(FrozenEstimator(rfr), bounds=(0.0, 1.0), **params))
+    run("RFRT (paper h=0.03, a=0.5)", TemporalSmoother(FrozenEstimator(rfr), bounds=(0.0, 1.0), bandwidth=0.03))
+    run("RFRT offline", TemporalSmoother(FrozenEstimator(rfr), bounds=(0.0, 1.0), mode="offline", **params))
+    return {"rms": rms, "tuning": {"RFRT": {"chosen": params, "grid": table}}, "_preds": preds,
+            "_test": (yte, gte)}
+
+
+def tag_training_size(data, cfg, log, tag_params):
+    """Fig. 8(b): RFRT vs K-SYS training on N_t of 10 folds (10 trees), mean and std of 5 repeats."""
+    t = data.tagging
+    X = np.vstack([t.X_train, t.X_test])
+    y = np.concatenate([t.tags_train, t.tags_test])
+    g = np.concatenate([t.groups_train, t.groups_test])
+    seqs = np.unique(g)
+    rng = np.random.default_rng(cfg["random_state"])
+    folds = np.array_split(rng.permutation(seqs), 10)
+    out = {"train_folds": cfg["train_folds"], "RFRT": [], "K-SYS": []}
+    for n_t in cfg["train_folds"]:
+        scores = {"RFRT": [], "K-SYS": []}
+        for rep in range(cfg["fold_repeats"]):
+            chosen = rng.choice(10, size=n_t, replace=False)
+            train_seqs = np.concatenate([folds[i] for i in chosen])
+            tr = np.isin(g, train_seqs)
+            te = ~tr
+            forest = baselines.rfr_tagger(10, cfg["min_samples_leaf"], random_state=cfg["random_state"] + rep)
+            rfrt = TemporalSmoother(forest, bounds=(0.0, 1.0), **tag_params).fit(X[tr], y[tr], groups=g[tr])
+            scores["RFRT"].append(tag_rms_error(y[te], rfrt.predict(X[te], groups=g[te])))
+            ksys = baselines.ksys_tagger().fit(X[tr], y[tr])
+            scores["K-SYS"].append(tag_rms_error(y[te], ksys.predict(X[te])))
+        for name in scores:
+            out[name].append({"mean": float(np.mean(scores[name])), "std": float(np.std(scores[name]))})
+        log(f"fig 8(b)  N_t={n_t}: RFRT {out['RFRT'][-1]['mean']:.4f}  K-SYS {out['K-SYS'][-1]['mean']:.4f}")
+    return out
+
+
+def tag_sweeps(data, cfg, log, tag_params):
+    """Fig. 9: tag RMS against trees and leaf size, RFR and RFRT."""
+    t = data.tagging
+    rs = cfg["random_state"]
+    out = {"trees": {"x": cfg["trees_sweep"], "RFR": [], "RFRT": []},
+           "leaf_size": {"x": cfg["leaf_sweep"], "RFR": [], "RFRT": []}}
+    for key, values in (("trees", cfg["trees_sweep"]), ("leaf_size", cfg["leaf_sweep"])):
+        for v in values:
+            T = v if key == "trees" else cfg["n_estimators"]
+            leaf = v if key == "leaf_size" else cfg["min_samples_leaf"]
+            forest = baselines.rfr_tagger(T, leaf, random_state=rs).fit(t.X_train, t.tags_train)
+            out[key]["RFR"].append(tag_rms_error(t.tags_test, forest.predict(t.X_test)))
+            rfrt = TemporalSmoother(FrozenEstimator(forest), bounds=(0.0, 1.0), **tag_params)
+            rfrt.fit(t.X_train, t.tags_train, groups=t.groups_train)
+            out[key]["RFRT"].append(tag_rms_error(t.tags_test, rfrt.predict(t.X_test, groups=t.groups_test)))
+            log(f"fig 9     {key}={v}: RFR {out[key]['RFR'][-1]:.4f}  RFRT {out[key]['RFRT'][-1]:.4f}")
+    return out
+
+
+def throw_experiment(cfg, log):
+    """Sec. 4.2.2: the football throw, RFRT vs K-SYS (tags)."""
+    rs = cfg["random_state"]
+    t = load_paper_splits(scale=cfg["throw_scale"], action="throw", random_state=rs).tagging
+    forest = lambda: baselines.rfr_tagger(cfg["n_estimators"], cfg["min_samples_leaf"], random_state=rs)
+    params, _ = tune_smoother(forest, t.X_train, t.tags_train, t.groups_train, cfg["tag_grid"], bounds=(0.0, 1.0),
+                              random_state=rs, fraction=cfg["validation_fraction"])
+    rfrt = TemporalSmoother(forest(), bounds=(0.0, 1.0), **params).fit(t.X_train, t.tags_train, groups=t.groups_train)
+    ksys = baselines.ksys_tagger().fit(t.X_train, t.tags_train)
+    rfr = forest().fit(t.X_train, t.tags_train)
+    out = {
+        "RFRT": tag_rms_error(t.tags_test, rfrt.predict(t.X_test, groups=t.groups_test)),
+        "K-SYS": tag_rms_error(t.tags_test, ksys.predict(t.X_test)),
+        "RFR": tag_rms_error(t.tags_test, rfr.predict(t.X_test)),
+        "chosen": params,
+        "frames": {"train": int(len(t.X_train)), "test": int(len(t.X_test))},
+    }
+    log(f"throw     RFRT {out['RFRT']:.4f}  K-SYS {out['K-SYS']:.4f}  RFR {out['RFR']:.4f}")
+    return out
+
+
+# ------------------------------------------------------------------------------- runtime
+
+
+def runtime(data, cfg, log, tag_params):
+    """Table 1: milliseconds per frame, one frame at a time, on this machine (n_jobs=1)."""
+    c, t = data.correction, data.tagging
+    rs = cfg["random_state"]
+    frames_c = c.X_test[: cfg["runtime_frames"]]
+    frames_t = t.X_test[: cfg["runtime_frames"]]
+
+    def per_frame(fn, frames):
+        for x in frames[:20]:
+            fn(x)
+        times = []
+        for x in frames:
+            t0 = time.perf_counter()
+            fn(x)
+            times.append(time.perf_counter() - t0)
+        return 1e3 * float(np.median(times))
+
+    out = {"RFR (skeleton)": {}, "RFRT (tag)": {}}
+    for T in (10, 20, 30) if cfg["quick"] else (10, 20, 30, 50):
+        rfr = OffsetForestRegressor(T, min_samples_leaf=cfg["min_samples_leaf"], random_state=rs, n_jobs=1)
+        rfr.fit(c.X_train, c.y_train)
+        out["RFR (skeleton)"][str(T)] = per_frame(lambda x: rfr.predict(x[None]), frames_c)
+        rfrt = TemporalSmoother(baselines.rfr_tagger(T, cfg["min_samples_leaf"], random_state=rs),
+                                bounds=(0.0, 1.0), **tag_params).fit(t.X_train, t.tags_train, groups=t.groups_train)
+        stream = rfrt.stream()
+        out["RFRT (tag)"][str(T)] = per_frame(stream.update, frames_t)
+        log(f"table 1   {T} trees: RFR {out['RFR (skeleton)'][str(T)]:.3f} ms  RFRT {out['RFRT (tag)'][str(T)]:.3f} ms")
+    return out
+
+
+# ------------------------------------------------------------------------------- figures
+
+
+def figures(results, data, out_dir, log):
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from skpose import plotting
+    except ImportError:
+        log("figures   matplotlib missing: tables only (pip install 'skpose[plot]')")
+        return []
+    written = []
+
+    def save(fig, name):
+        path = out_dir / name
+        fig.savefig(path, dpi=110, bbox_inches="tight")
+        plt.close(fig)
+        written.append(name)
+
+    sk = results["skeleton"]
+    names = [n for n in sk["msJE"]]
+    fig, ax = plt.subplots(figsize=(9, 4))
+    ax.barh(names[::-1], [sk["msJE"][n] for n in names[::-1]], color="tab:blue")
+    ax.set_xlabel("msJE (m)")
+    ax.set_title("Fig. 6(a): skeleton correction, generated test set")
+    save(fig, "fig6a.png")
+
+    # Fig. 6(b): four occluded test frames where RFRC helps most: GT, ST, K-SYS, RFRC
+    c = data.correction
+    preds = sk["_preds"]
+    gain = sum_joint_errors(c.y_test, c.X_test[:, :60]) - sum_joint_errors(c.y_test, preds["RFRC"])
+    occluded = np.any(c.X_test[:, 60:] < 0.5, axis=1)
+    candidates = np.flatnonzero(occluded)
+    picks = candidates[np.argsort(gain[candidates])[::-1]]
+    chosen = []
+    for i in picks:  # distinct sequences
+        if all(c.groups_test[i] != c.groups_test[j] for j in chosen):
+            chosen.append(i)
+        if len(chosen) == 4:
+            break
+    fig, axes = plt.subplots(len(chosen), 4, figsize=(10, 2.8 * len(chosen)), squeeze=False)
+    for row, i in enumerate(chosen):
+        for col, (title, frame) in enumerate(
+            (("GT", c.y_test[i]), ("ST", c.X_test[i]), ("K-SYS", preds["K-SYS"][i]), ("RFRC", preds["RFRC"][i]))
+        ):
+            ax = axes[row, col]
+            plotting.plot_skeleton(ax, frame, view="front")
+            ax.set_title(title if row == 0 else "")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            ax.set_xlabel("")
+            ax.set_ylabel("")
+    fig.suptitle("Fig. 6(b): example test frames")
+    save(fig, "fig6b.png")
+
+    sw = results["skeleton_sweeps"]
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
+    plotting.plot_sweep(axes[0], sw["trees"]["x"], {k: v for k, v in sw["trees"].items() if k != "x" and v},
+                        xlabel="number of trees", ylabel="msJE (m)")
+    plotting.plot_sweep(axes[1], sw["leaf_size"]["x"], {k: v for k, v in sw["leaf_size"].items() if k != "x" and v},
+                        xlabel="leaf size", ylabel="msJE (m)")
+    fig.suptitle("Fig. 7: training parameters, skeleton correction")
+    save(fig, "fig7.png")
+
+    tg = results["tag"]
+    names = list(tg["rms"])
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.barh(names[::-1], [tg["rms"][n] for n in names[::-1]], color="tab:green")
+    ax.set_xlabel("tag RMS")
+    ax.set_title("Fig. 8(a): tag prediction, generated test set")
+    save(fig, "fig8a.png")
+
+    ts = results["tag_training_size"]
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    plotting.plot_sweep(
+        ax, ts["train_folds"], {k: [v["mean"] for v in ts[k]] for k in ("RFRT", "K-SYS")},
+        xlabel="training folds N_t (of 10)", ylabel="tag RMS",
+        yerr={k: [v["std"] for v in ts[k]] for k in ("RFRT", "K-SYS")},
+    )
+    ax.set_title("Fig. 8(b): training set size (10 trees)")
+    save(fig, "fig8b.png")
+
+    yte, gte = tg["_test"]
+    seqs = [s for s in dict.fromkeys(gte)][:3]
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.2))
+    for ax, s in zip(axes, seqs):
+        rows = gte == s
+        plotting.plot_tag_curves(ax, {
+            "annotated": yte[rows], "K-SYS": tg["_preds"]["K-SYS"][rows],
+            "RFR": tg["_preds"]["RFR"][rows], "RFRT": tg["_preds"]["RFRT"][rows],
+        })
+        ax.set_title(f"sequence {s}")
+    fig.suptitle("Fig. 8(c): tag curves of three test sequences")
+    save(fig, "fig8c.png")
+
+    sw = results["tag_sweeps"]
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
+    plotting.plot_sweep(axes[0], sw["trees"]["x"], {k: sw["trees"][k] for k in ("RFR", "RFRT")},
+                        xlabel="number of trees", ylabel="tag RMS")
+    plotting.plot_sweep(axes[1], sw["leaf_size"]["x"], {k: sw["leaf_size"][k] for k in ("RFR", "RFRT")},
+                        xlabel="leaf size", ylabel="tag RMS")
+    fig.suptitle("Fig. 9: training parameters, tag prediction")
+    save(fig, "fig9.png")
+    log(f"figures   wrote {', '.join(written)}")
+    return written
+
+
+# -------------------------------------------------------------------------------- report
+
+
+def _fmt(v, digits=4):
+    return "—" if v is None else f"{v:.{digits}f}"
+
+
+def markdown(results):
+    cfg = results["config"]
+    lines = [
+        "# skpose: the paper's experiments on generated data",
+        "",
+        f"Command: `python benchmarks/paper.py{' --quick' if cfg['quick'] else ''} --random-state {cfg['random_state']}`"
+        f" — skpose {cfg['skpose']}, scikit-learn {cfg['sklearn']}, numpy {cfg['numpy']}, Python {cfg['python']},"
+        f" {cfg['machine']}; {results['elapsed_s'] / 60:.1f} min.",
+        "",
+        "Data: `skpose.datasets.load_paper_splits` (generated swings, simulated Kinect v1 input; train and test"
+        " golfers differ). The paper's numbers are from its own (unpublished) data: compare the ratios.",
+        "",
+        "## Fig. 6(a): skeleton correction (msJE, metres, test set)",
+        "",
+        "| method | msJE | ratio to input | paper msJE | paper ratio |",
+        "|---|---|---|---|---|",
+    ]
+    sk = results["skeleton"]
+    base, pbase = sk["msJE"]["Input"], PAPER["skeleton"]["Input"]
+    for name, v in sk["msJE"].items():
+        p = PAPER["skeleton"].get(name)
+        lines.append(f"| {name} | {v:.4f} | {v / base:.3f} | {_fmt(p)} | {'—' if p is None else f'{p / pbase:.3f}'} |")
+    lines += ["", "Chosen by hold-out grid search (bandwidth in normalised units, alpha):", ""]
+    for name, t in sk["tuning"].items():
+        lines.append(f"- {name}: bandwidth = {t['chosen']['bandwidth']}, alpha = {t['chosen']['alpha']}")
+    lines += ["", "Error reduction against the input on inferred (occluded) and tracked joints"
+              " (paper: 44 % and 16 % with and without occlusion):", "",
+              "| model | inferred joints | tracked joints | share of joints inferred |", "|---|---|---|---|"]
+    for name, occ in sk["occlusion_reduction"].items():
+        lines.append(f"| {name} | {100 * occ['with occlusion']:.1f} % | {100 * occ['without occlusion']:.1f} % |"
+                     f" {100 * occ['fraction of joints inferred']:.1f} % |")
+    sw = results["skeleton_sweeps"]
+    lines += ["", "## Fig. 7: msJE against trees and leaf size", ""]
+    for key, label in (("trees", "trees"), ("leaf_size", "leaf size")):
+        names = [n for n in ("RFR", "RFRC") if sw[key][n]]
+        lines += [f"| {label} | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
+        lines += [f"| {x} | " + " | ".join(f"{sw[key][n][i]:.4f}" for n in names) + " |"
+                  for i, x in enumerate(sw[key]["x"])]
+        lines.append("")
+    cov = results["exemplar_coverage"]
+    lines += ["## K-SYS against training coverage (msJE; separate generated test set)", "",
+              f"Input msJE {cov['Input']:.4f}.", "", "| training swings | frames | K-SYS | RFR |", "|---|---|---|---|"]
+    lines += [f"| {n} | {f} | {k:.4f} | {r:.4f} |" for n, f, k, r in
+              zip(cov["train_sequences"], cov["train_frames"], cov["K-SYS"], cov["RFR"])]
+    lines.append("")
+    tg = results["tag"]
+    kb, pkb = tg["rms"]["K-SYS"], PAPER["tag"]["K-SYS"]
+    lines += ["", "## Fig. 8(a): tag prediction (RMS, test set)", "",
+              "| method | RMS | ratio to K-SYS | paper RMS | paper ratio |", "|---|---|---|---|---|"]
+    for name, v in tg["rms"].items():
+        p = PAPER["tag"].get(name)
+        lines.append(f"| {name} | {v:.4f} | {v / kb:.3f} | {_fmt(p)} | {'—' if p is None else f'{p / pkb:.3f}'} |")
+    ch = tg["tuning"]["RFRT"]["chosen"]
+    lines += ["", f"RFRT: bandwidth = {ch['bandwidth']}, alpha = {ch['alpha']} (hold-out grid search).", ""]
+    ts = results["tag_training_size"]
+    lines += ["## Fig. 8(b): training on N_t of 10 folds (10 trees, mean ± std)", "",
+              "| N_t | RFRT | K-SYS |", "|---|---|---|"]
+    for n, a, b in zip(ts["train_folds"], ts["RFRT"], ts["K-SYS"]):
+        lines.append(f"| {n} | {a['mean']:.4f} ± {a['std']:.4f} | {b['mean']:.4f} ± {b['std']:.4f} |")
+    sw = results["tag_sweeps"]
+    lines += ["", "## Fig. 9: tag RMS against trees and leaf size", "", "| trees | RFR | RFRT |", "|---|---|---|"]
+    lines += [f"| {x} | {a:.4f} | {b:.4f} |" for x, a, b in zip(sw["trees"]["x"], sw["trees"]["RFR"], sw["trees"]["RFRT"])]
+    lines += ["", "| leaf size | RFR | RFRT |", "|---|---|---|"]
+    lines += [f"| {x} | {a:.4f} | {b:.4f} |" for x, a, b in
+              zip(sw["leaf_size"]["x"], sw["leaf_size"]["RFR"], sw["leaf_size"]["RFRT"])]
+    th = results["throw"]
+    lines += ["", "## Sec. 4.2.2: football throw (tag RMS)", "", "| method | RMS | paper |", "|---|---|---|",
+              f"| RFRT | {th['RFRT']:.4f} | 0.0791 |", f"| K-SYS | {th['K-SYS']:.4f} | 0.0883 |",
+              f"| RFR | {th['RFR']:.4f} | — |"]
+    rt = results["runtime_ms_per_frame"]
+    lines += ["", "## Table 1: milliseconds per frame (one frame at a time, one core)", "",
+              "| trees | RFR skeleton | paper (Xbox) | RFRT tags | paper (Xbox) |", "|---|---|---|---|---|"]
+    for T in rt["RFR (skeleton)"]:
+        pr = PAPER["runtime_ms_per_frame"]["RFR (skeleton)"].get(T)
+        pt = PAPER["runtime_ms_per_frame"]["RFRT (tag)"].get(T)
+        lines.append(f"| {T} | {rt['RFR (skeleton)'][T]:.3f} | {_fmt(pr, 1)} | {rt['RFRT (tag)'][T]:.3f} | {_fmt(pt, 1)} |")
+    if results.get("figures"):
+        lines += ["", "## Figures", ""] + [f"![{f}]({f})" for f in results["figures"]]
+    return "\n".join(lines) + "\n"
+
+
+def _public(obj):
+    """Drop private entries (predictions, models) and make the rest JSON-safe."""
+    if isinstance(obj, dict):
+        return {k: _public(v) for k, v in obj.items() if not str(k).startswith("_")}
+    if isinstance(obj, (list, tuple)):
+        return [_public(v) for v in obj]
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    return obj
+
+
+def _thin_tests(data, fraction):
+    """Keep the first ``fraction`` of each test set's sequences (quick mode)."""
+    if fraction >= 1.0:
+        return data
+    for part in (data.correction, data.tagging):
+        seqs = list(dict.fromkeys(part.groups_test))
+        keep = np.isin(part.groups_test, seqs[: max(1, round(fraction * len(seqs)))])
+        for key in [k for k in part if k.endswith("_test")]:
+            part[key] = part[key][keep]
+    return data
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true", help="a quarter of the test data, lighter sweeps")
+    parser.add_argument("--out", default="results", help="output folder (default: results/)")
+    parser.add_argument("--random-state", type=int, default=0)
+    parser.add_argument("--n-jobs", type=int, default=2, help="jobs for fitting forests (default 2)")
+    args = parser.parse_args(argv)
+    log = Progress()
+    out_dir = Path(args.out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    cfg = _config(args.quick, args.random_state, args.n_jobs)
+    log("data      load_paper_splits() ...")
+    data = _thin_tests(load_paper_splits(random_state=args.random_state), cfg["test_fraction"])
+    results = {"config": cfg}
+    results["skeleton"] = skeleton_experiments(data, cfg, log)
+    results["skeleton_sweeps"] = skeleton_sweeps(data, cfg, log)
+    results["exemplar_coverage"] = exemplar_coverage(cfg, log)
+    results["tag"] = tag_experiments(data, cfg, log)
+    tag_params = results["tag"]["tuning"]["RFRT"]["chosen"]
+    results["tag_training_size"] = tag_training_size(data, cfg, log, tag_params)
+    results["tag_sweeps"] = tag_sweeps(data, cfg, log, tag_params)
+    results["throw"] = throw_experiment(cfg, log)
+    results["runtime_ms_per_frame"] = runtime(data, cfg, log, tag_params)
+    results["figures"] = figures(results, data, out_dir, log)
+    results["elapsed_s"] = time.perf_counter() - log.start
+    results["paper"] = PAPER
+    report = markdown(results)
+    (out_dir / "paper.md").write_text(report)
+    (out_dir / "paper.json").write_text(json.dumps(_public(results), indent=2))
+    print(report)
+    log(f"done      wrote {out_dir / 'paper.md'} and {out_dir / 'paper.json'}")
+    return results
+
+
+if __name__ == "__main__":
+    main()
