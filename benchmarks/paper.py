@@ -205,7 +205,7 @@ def skeleton_experiments(data, cfg, log):
     Xg, yg, gg = _subsample_sequences(Xtr, ytr, gtr, cfg["gpr_max_train"], rs)
     run("GPR", baselines.gpr_regressor(random_state=rs), Xg, yg, gg)
     Xs, ys, gs = _subsample_sequences(Xtr, ytr, gtr, cfg["svr_max_train"], rs)
-    run("SVR", baselines.svr_regressor(n_jobs=nj), Xs, ys, gs)
+    svr = run("SVR", baselines.svr_regressor(n_jobs=nj), Xs, ys, gs)
     run("KNN", baselines.knn_regressor())
     rfr = run("RFR", forest())
     rfrc = run("RFRC", paper_cascade())
@@ -230,6 +230,11 @@ def skeleton_experiments(data, cfg, log):
     if not cfg["quick"]:
         run("RFRCT offline (out-of-fold)", TemporalSmoother(
             FrozenEstimator(rfrc_oof), mode="offline", **tuned["RFRCT (out-of-fold)"]["chosen"]))
+    # SVR has one candidate per frame: the energy is robust exponential smoothing of it
+    params, table = tune_smoother(lambda: baselines.svr_regressor(n_jobs=nj), Xs, ys, gs, cfg["skeleton_grid"],
+                                  random_state=rs, fraction=cfg["validation_fraction"])
+    tuned["SVRT (SVR + temporal)"] = {"chosen": params, "grid": table}
+    run("SVRT (SVR + temporal)", TemporalSmoother(FrozenEstimator(svr), **params))
     run("One Euro (on ST)", OneEuroFilter())
     run("Holt / Kinect SDK (on ST)", HoltFilter())
     run("RFR + One Euro", OneEuroFilter(estimator=FrozenEstimator(rfr)))

@@ -131,6 +131,13 @@ def run(quick=False, random_state=0, trees=(10, 20, 30, 50)):
         sk_single = _latency(lambda x, new: forest.predict(x[None]), F_test[:n_frames], starts_c, 50)
         out["sklearn_single_frame_ms"][key] = sk_single
         out["sklearn_batch_fps"][key] = len(F_test) / _best_time(lambda: forest.predict(F_test), repeats)
+
+        def sklearn_pipeline(X=c.X_test, f=forest, norm=rfr.normalizer_):
+            # the same work as RFR.predict, with scikit-learn's predict for the forest
+            lam = skpose.skeleton_scale(X)
+            return X[:, :60] + lam[:, None] * f.predict(norm.transform(X))
+
+        out.setdefault("sklearn_pipeline_batch_fps", {})[key] = len(c.X_test) / _best_time(sklearn_pipeline, repeats)
         out["stream_speedup_vs_sklearn"][key] = sk_single["p50"] / out["stream_ms"]["RFR"][key]["p50"]
         out["batch_ratio_vs_sklearn"][key] = out["batch_fps"]["RFR"][key] / out["sklearn_batch_fps"][key]
         log(f"{T:>2} trees  sklearn      single {sk_single['p50']:.3f} ms  batch {out['sklearn_batch_fps'][key]:,.0f} fps")
@@ -169,7 +176,9 @@ def markdown(r):
               "|---" * (len(cfg["trees"]) + 1) + "|"]
     for name, row in r["batch_fps"].items():
         lines.append(f"| {name} | " + " | ".join(f"{row[str(T)]:,.0f}" for T in cfg["trees"]) + " |")
-    lines.append("| sklearn forest.predict | " + " | ".join(f"{r['sklearn_batch_fps'][str(T)]:,.0f}" for T in cfg["trees"]) + " |")
+    lines.append("| sklearn forest.predict (features given) | " + " | ".join(f"{r['sklearn_batch_fps'][str(T)]:,.0f}" for T in cfg["trees"]) + " |")
+    lines.append("| H(ST) + sklearn forest.predict + Eq. 6 | " + " | ".join(
+        f"{r['sklearn_pipeline_batch_fps'][str(T)]:,.0f}" for T in cfg["trees"]) + " |")
     lines += ["", "## Against scikit-learn", "",
               "| trees | RFR single-frame speed-up | RFR batch ratio |", "|---|---|---|"]
     for T in cfg["trees"]:

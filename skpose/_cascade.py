@@ -8,11 +8,10 @@ import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.model_selection import GroupKFold, KFold, check_cv
 from sklearn.utils._param_validation import HasMethods, Interval
-from sklearn.utils.validation import check_is_fitted
 
 from ._candidates import Candidates
 from ._offset import _BaseOffsetRegressor
-from ._validation import check_groups, validate_skeleton_data
+from ._validation import check_fitted, check_groups, validate_skeleton_data
 
 __all__ = ["CascadeRegressor"]
 
@@ -158,7 +157,7 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
         return out
 
     def _validated(self, X):
-        check_is_fitted(self)
+        check_fitted(self)
         return validate_skeleton_data(self, X, reset=False, skeleton=self.estimators_[0].skeleton_)
 
     def _run(self, X, layers):

@@ -16,10 +16,10 @@ reproduces ``predict`` exactly.
 from __future__ import annotations
 
 import numpy as np
-from sklearn.utils.validation import check_is_fitted, validate_data
+from sklearn.utils.validation import validate_data
 
 from ._skeleton import get_skeleton
-from ._validation import _plain_rows, check_groups, sequence_indices
+from ._validation import _plain_rows, check_fitted, check_groups, sequence_indices
 from .metrics import mean_sum_joint_error, tag_rms_error
 
 __all__ = ["run_causal", "CausalStream", "SequenceModelMixin", "negated_error"]
@@ -113,7 +113,7 @@ class SequenceModelMixin:
     __metadata_request__score = {"groups": True}
 
     def _check_frames(self, X):
-        check_is_fitted(self)
+        check_fitted(self)
         return self._validate_frames(X)
 
     def _validate_frames(self, X):
@@ -181,7 +181,7 @@ class SequenceModelMixin:
         CausalStream
             Gives exactly what :meth:`predict` gives for the same sequence.
         """
-        check_is_fitted(self)
+        check_fitted(self)
         return CausalStream(self)
 
 

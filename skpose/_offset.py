@@ -13,7 +13,6 @@ from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.ensemble import RandomForestRegressor
 from sklearn.pipeline import make_pipeline
 from sklearn.utils._param_validation import HasMethods, StrOptions
-from sklearn.utils.validation import check_is_fitted
 
 from ._candidates import Candidates, candidate_source
 from ._density import log_kernel_density
@@ -21,7 +20,7 @@ from ._normalizer import SkeletonNormalizer
 from ._scale import scale_from_positions
 from ._skeleton import Skeleton, get_skeleton
 from ._targets import TARGETS, check_positive_scale, decode_target, encode_target
-from ._validation import split_skeleton_rows, validate_skeleton_data
+from ._validation import check_fitted, split_skeleton_rows, validate_skeleton_data
 
 __all__ = ["OffsetRegressor"]
 
@@ -107,7 +106,7 @@ class _BaseOffsetRegressor(RegressorMixin, BaseEstimator):
         return self
 
     def _batch(self, X):
-        check_is_fitted(self)
+        check_fitted(self)
         X = validate_skeleton_data(self, X, reset=False, skeleton=self.skeleton_, allow_references=True)
         return _SkeletonInput(X, self.skeleton_)
 

@@ -16,6 +16,7 @@ from ._skeleton import get_skeleton
 
 __all__ = [
     "SkeletonRows",
+    "check_fitted",
     "validate_skeleton_data",
     "skeleton_layout",
     "split_skeleton_rows",
@@ -224,6 +225,18 @@ def sequence_indices(groups):
     counts = np.bincount(inverse.ravel(), minlength=len(first))
     split = np.split(rows, np.cumsum(counts)[:-1])
     return [split[k] for k in order]
+
+
+def check_fitted(estimator):
+    """``check_is_fitted`` with a fast path: a fitted skpose estimator has ``n_features_in_``.
+
+    scikit-learn's check inspects every attribute; on a streamed frame it runs
+    once per nested model, so the common case skips it.
+    """
+    if "n_features_in_" not in vars(estimator):
+        from sklearn.utils.validation import check_is_fitted
+
+        check_is_fitted(estimator)
 
 
 def _plain_rows(estimator, X):

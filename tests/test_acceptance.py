@@ -1,0 +1,77 @@
+"""The issues' acceptance claims on generated swings (held-out sequences).
+
+Paper-sized training sets, a quarter of the test sequences, 20 trees: about
+half a minute. h and alpha are chosen by GridSearchCV on a hold-out split of
+the training sequences (the base model frozen), as the paper does.
+"""
+
+import numpy as np
+import pytest
+import sklearn
+from sklearn.frozen import FrozenEstimator
+from sklearn.model_selection import GridSearchCV, GroupShuffleSplit, PredefinedSplit
+
+from skpose import CascadeRegressor, NearestExemplarRegressor, OffsetForestRegressor, TemporalSmoother, baselines
+from skpose.datasets import load_paper_splits
+from skpose.metrics import mean_sum_joint_error, tag_rms_error
+
+GRID = {"bandwidth": [0.03, 0.3, 1.0], "alpha": [0.3, 0.5]}
+
+
+@pytest.fixture(scope="module")
+def data():
+    splits = load_paper_splits(random_state=0)
+    for part in (splits.correction, splits.tagging):
+        seqs = list(dict.fromkeys(part.groups_test))
+        keep = np.isin(part.groups_test, seqs[: len(seqs) // 4])
+        for key in [k for k in part if k.endswith("_test")]:
+            part[key] = part[key][keep]
+    return splits
+
+
+def _tuned(make_base, X, y, groups, bounds=None):
+    fit_rows, val_rows = next(GroupShuffleSplit(1, test_size=0.3, random_state=0).split(X, y, groups))
+    base = make_base().fit(X[fit_rows], y[fit_rows])
+    fold = np.full(len(X), -1)
+    fold[val_rows] = 0
+    with sklearn.config_context(enable_metadata_routing=True):
+        search = GridSearchCV(TemporalSmoother(FrozenEstimator(base), bounds=bounds), GRID,
+                              cv=PredefinedSplit(fold), refit=False).fit(X, y, groups=groups)
+    return search.best_params_
+
+
+def test_rfr_beats_the_input_and_ksys(data):
+    c = data.correction
+    rfr = OffsetForestRegressor(20, random_state=0).fit(c.X_train, c.y_train)
+    e_rfr = mean_sum_joint_error(c.y_test, rfr.predict(c.X_test))
+    e_in = mean_sum_joint_error(c.y_test, c.X_test[:, :60])
+    e_ksys = mean_sum_joint_error(c.y_test, NearestExemplarRegressor().fit(c.X_train, c.y_train).predict(c.X_test))
+    assert e_rfr < 0.8 * e_in and e_rfr < e_ksys
+
+
+def test_temporal_constraint_improves_forest_and_cascade(data):
+    c = data.correction
+    make_rfr = lambda: OffsetForestRegressor(20, random_state=0)
+    make_rfrc = lambda: CascadeRegressor(OffsetForestRegressor(20, random_state=0))
+    results = {}
+    for name, make in (("RFR", make_rfr), ("RFRC", make_rfrc)):
+        params = _tuned(make, c.X_train, c.y_train, c.groups_train)
+        base = make().fit(c.X_train, c.y_train)
+        smoothed = TemporalSmoother(FrozenEstimator(base), **params).fit(c.X_train, c.y_train, groups=c.groups_train)
+        results[name] = mean_sum_joint_error(c.y_test, base.predict(c.X_test))
+        results[name + "T"] = mean_sum_joint_error(c.y_test, smoothed.predict(c.X_test, groups=c.groups_test))
+    assert results["RFRT"] < results["RFR"]
+    assert results["RFRCT"] < results["RFRC"]
+
+
+def test_temporal_tags_beat_forest_and_ksys(data):
+    t = data.tagging
+    make = lambda: baselines.rfr_tagger(20, random_state=0)
+    params = _tuned(make, t.X_train, t.tags_train, t.groups_train, bounds=(0.0, 1.0))
+    forest = make().fit(t.X_train, t.tags_train)
+    rfrt = TemporalSmoother(FrozenEstimator(forest), bounds=(0.0, 1.0), **params)
+    rfrt.fit(t.X_train, t.tags_train, groups=t.groups_train)
+    rms_rfrt = tag_rms_error(t.tags_test, rfrt.predict(t.X_test, groups=t.groups_test))
+    rms_rfr = tag_rms_error(t.tags_test, forest.predict(t.X_test))
+    rms_ksys = tag_rms_error(t.tags_test, baselines.ksys_tagger().fit(t.X_train, t.tags_train).predict(t.X_test))
+    assert rms_rfrt < rms_rfr and rms_rfrt < rms_ksys
