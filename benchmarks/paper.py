@@ -98,7 +98,7 @@ def _config(quick, random_state, n_jobs):
         "skeleton_grid": QUICK_GRID if quick else SKELETON_GRID,
         "tag_grid": QUICK_GRID if quick else TAG_GRID,
         "runtime_frames": 100 if quick else 400,
-        "coverage_sizes": [19, 76] if quick else [19, 76, 304],
+        "coverage_sizes": [19, 38] if quick else [19, 76, 304],
         "coverage_test": 10 if quick else 40,
         "validation_fraction": 0.3,
         "skpose": skpose.__version__,
@@ -231,9 +231,13 @@ def skeleton_experiments(data, cfg, log):
         run("RFRCT offline (out-of-fold)", TemporalSmoother(
             FrozenEstimator(rfrc_oof), mode="offline", **tuned["RFRCT (out-of-fold)"]["chosen"]))
     # SVR has one candidate per frame: the energy is robust exponential smoothing of it
-    params, table = tune_smoother(lambda: baselines.svr_regressor(n_jobs=nj), Xs, ys, gs, cfg["skeleton_grid"],
-                                  random_state=rs, fraction=cfg["validation_fraction"])
-    tuned["SVRT (SVR + temporal)"] = {"chosen": params, "grid": table}
+    if cfg["quick"]:
+        tuned["SVRT (SVR + temporal)"] = {"chosen": tuned["RFRT"]["chosen"], "grid": "same as RFRT (--quick)"}
+    else:
+        params, table = tune_smoother(lambda: baselines.svr_regressor(n_jobs=nj), Xs, ys, gs, cfg["skeleton_grid"],
+                                      random_state=rs, fraction=cfg["validation_fraction"])
+        tuned["SVRT (SVR + temporal)"] = {"chosen": params, "grid": table}
+    params = tuned["SVRT (SVR + temporal)"]["chosen"]
     run("SVRT (SVR + temporal)", TemporalSmoother(FrozenEstimator(svr), **params))
     run("One Euro (on ST)", OneEuroFilter())
     run("Holt / Kinect SDK (on ST)", HoltFilter())
@@ -246,24 +250,33 @@ def skeleton_experiments(data, cfg, log):
     }
 
 
+def _sweep_table(cfg, names):
+    return {key: {"x": cfg["leaf_sweep" if key == "leaf_size" else "trees_sweep"], **{n: [] for n in names}}
+            for key in ("trees", "leaf_size")}
+
+
+def _sweep_points(cfg):
+    """(key, value, n_trees, leaf_size) of Fig. 7/9: vary one, keep the other at its default."""
+    for v in cfg["trees_sweep"]:
+        yield "trees", v, v, cfg["min_samples_leaf"]
+    for v in cfg["leaf_sweep"]:
+        yield "leaf_size", v, cfg["n_estimators"], v
+
+
 def skeleton_sweeps(data, cfg, log):
     """Fig. 7: msJE against the number of trees and the leaf size, RFR and RFRC."""
     c = data.correction
     rs, nj = cfg["random_state"], cfg["n_jobs"]
-    out = {"trees": {"x": cfg["trees_sweep"], "RFR": [], "RFRC": []},
-           "leaf_size": {"x": cfg["leaf_sweep"], "RFR": [], "RFRC": []}}
-    for key, values in (("trees", cfg["trees_sweep"]), ("leaf_size", cfg["leaf_sweep"])):
-        for v in values:
-            T = v if key == "trees" else cfg["n_estimators"]
-            leaf = v if key == "leaf_size" else cfg["min_samples_leaf"]
-            base = OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj)
-            models = [("RFR", base)]
-            if cfg["sweep_cascade"]:
-                models.append(("RFRC", CascadeRegressor(base, n_layers=cfg["n_layers"])))
-            for name, model in models:
-                model.fit(c.X_train, c.y_train)
-                out[key][name].append(mean_sum_joint_error(c.y_test, model.predict(c.X_test)))
-            log(f"fig 7     {key}={v}: " + "  ".join(f"{n} {out[key][n][-1]:.4f}" for n, _ in models))
+    out = _sweep_table(cfg, ("RFR", "RFRC"))
+    for key, v, T, leaf in _sweep_points(cfg):
+        base = OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj)
+        models = [("RFR", base)]
+        if cfg["sweep_cascade"]:
+            models.append(("RFRC", CascadeRegressor(base, n_layers=cfg["n_layers"])))
+        for name, model in models:
+            model.fit(c.X_train, c.y_train)
+            out[key][name].append(mean_sum_joint_error(c.y_test, model.predict(c.X_test)))
+        log(f"fig 7     {key}={v}: " + "  ".join(f"{n} {out[key][n][-1]:.4f}" for n, _ in models))
     return out
 
 
@@ -359,18 +372,14 @@ def tag_sweeps(data, cfg, log, tag_params):
     """Fig. 9: tag RMS against trees and leaf size, RFR and RFRT."""
     t = data.tagging
     rs = cfg["random_state"]
-    out = {"trees": {"x": cfg["trees_sweep"], "RFR": [], "RFRT": []},
-           "leaf_size": {"x": cfg["leaf_sweep"], "RFR": [], "RFRT": []}}
-    for key, values in (("trees", cfg["trees_sweep"]), ("leaf_size", cfg["leaf_sweep"])):
-        for v in values:
-            T = v if key == "trees" else cfg["n_estimators"]
-            leaf = v if key == "leaf_size" else cfg["min_samples_leaf"]
-            forest = baselines.rfr_tagger(T, leaf, random_state=rs).fit(t.X_train, t.tags_train)
-            out[key]["RFR"].append(tag_rms_error(t.tags_test, forest.predict(t.X_test)))
-            rfrt = TemporalSmoother(FrozenEstimator(forest), bounds=(0.0, 1.0), **tag_params)
-            rfrt.fit(t.X_train, t.tags_train, groups=t.groups_train)
-            out[key]["RFRT"].append(tag_rms_error(t.tags_test, rfrt.predict(t.X_test, groups=t.groups_test)))
-            log(f"fig 9     {key}={v}: RFR {out[key]['RFR'][-1]:.4f}  RFRT {out[key]['RFRT'][-1]:.4f}")
+    out = _sweep_table(cfg, ("RFR", "RFRT"))
+    for key, v, T, leaf in _sweep_points(cfg):
+        forest = baselines.rfr_tagger(T, leaf, random_state=rs).fit(t.X_train, t.tags_train)
+        out[key]["RFR"].append(tag_rms_error(t.tags_test, forest.predict(t.X_test)))
+        rfrt = TemporalSmoother(FrozenEstimator(forest), bounds=(0.0, 1.0), **tag_params)
+        rfrt.fit(t.X_train, t.tags_train, groups=t.groups_train)
+        out[key]["RFRT"].append(tag_rms_error(t.tags_test, rfrt.predict(t.X_test, groups=t.groups_test)))
+        log(f"fig 9     {key}={v}: RFR {out[key]['RFR'][-1]:.4f}  RFRT {out[key]['RFRT'][-1]:.4f}")
     return out
 
 

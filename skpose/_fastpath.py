@@ -3,7 +3,8 @@
 The numpy/scikit-learn code paths are the reference. The tree kernels reach
 the same leaves and accumulate in the same order, so they agree bit for bit;
 the compiled minimiser runs the same algorithm as :mod:`skpose._energy` with
-direct (not Gram) distances, so it agrees to rounding (tests check both). A
+direct (not Gram) distances and reassociated (vectorised) sums, so it agrees
+to rounding, about 1e-15 m (tests check both). A
 model uses one path for every frame, so ``stream()`` still equals
 ``predict``. Set ``SKPOSE_DISABLE_NUMBA=1`` to use the reference paths.
 """
@@ -83,64 +84,57 @@ def leaf_mean(values, rows):
 
 
 def _build_energy(numba):
-    njit = numba.njit(cache=True, nogil=True)
+    njit = numba.njit(cache=True, nogil=True, fastmath={"reassoc", "contract", "arcp"})
 
     @njit
-    def energy(y, C, inv_s2, alpha, b, prior, has_prior):
+    def weights(y, C, inv_s2, w):
+        """Unnormalised kernel weights of y into ``w``; returns (min scaled distance, sum of w)."""
         K, d = C.shape
         low = np.inf
-        q = np.empty(K)
         for k in range(K):
             s = 0.0
             for j in range(d):
                 t = y[j] - C[k, j]
                 s += t * t
-            q[k] = s * inv_s2
-            if q[k] < low:
-                low = q[k]
+            w[k] = s * inv_s2
+            if w[k] < low:
+                low = w[k]
         total = 0.0
         for k in range(K):
-            total += np.exp(low - q[k])
-        e = alpha * (low - np.log(total / K))
-        if has_prior:
-            s = 0.0
-            for j in range(d):
-                t = y[j] - prior[j]
-                s += t * t
-            e += b * s
-        return e
+            w[k] = np.exp(low - w[k])
+            total += w[k]
+        return low, total
+
+    @njit
+    def prior_term(y, prior):
+        s = 0.0
+        for j in range(y.shape[0]):
+            t = y[j] - prior[j]
+            s += t * t
+        return s
+
+    @njit
+    def energy(y, C, inv_s2, alpha, b, prior, has_prior):
+        low, total = weights(y, C, inv_s2, np.empty(C.shape[0]))
+        e = alpha * (low - np.log(total / C.shape[0]))
+        return e + b * prior_term(y, prior) if has_prior else e
 
     @njit
     def step(y, C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, out):
         """One MM step into ``out``; returns the energy at ``y``."""
         K, d = C.shape
-        q = np.empty(K)
-        low = np.inf
-        for k in range(K):
-            s = 0.0
-            for j in range(d):
-                t = y[j] - C[k, j]
-                s += t * t
-            q[k] = s * inv_s2
-            if q[k] < low:
-                low = q[k]
-        total = 0.0
-        for k in range(K):
-            q[k] = np.exp(low - q[k])
-            total += q[k]
+        w = np.empty(K)
+        low, total = weights(y, C, inv_s2, w)
         e = alpha * (low - np.log(total / K))
         for j in range(d):
             m = 0.0
             for k in range(K):
-                m += q[k] * C[k, j]
+                m += w[k] * C[k, j]
             out[j] = m / total
         if has_prior:
-            s = 0.0
+            e += b * prior_term(y, prior)
             for j in range(d):
-                t = y[j] - prior[j]
-                s += t * t
                 out[j] = (a * out[j] + b * prior[j]) / (a + b)
-            e += b * s
         if has_bounds:
             for j in range(d):
                 out[j] = min(max(out[j], lo[j]), hi[j])
