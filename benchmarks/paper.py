@@ -263,20 +263,37 @@ def _sweep_points(cfg):
         yield "leaf_size", v, cfg["n_estimators"], v
 
 
+def _sweep(cfg, names, evaluate, log, label):
+    """Fill a sweep table, evaluating each distinct (trees, leaf size) once.
+
+    ``evaluate(n_trees, leaf_size)`` returns one score per name; the default
+    configuration appears in both sweeps and is fitted only once.
+    """
+    out = _sweep_table(cfg, names)
+    done = {}
+    for key, v, T, leaf in _sweep_points(cfg):
+        if (T, leaf) not in done:
+            done[T, leaf] = evaluate(T, leaf)
+        for name, score in zip(names, done[T, leaf]):
+            out[key][name].append(score)
+        log(f"{label} {key}={v}: " + "  ".join(f"{n} {out[key][n][-1]:.4f}" for n in names))
+    return out
+
+
 def skeleton_sweeps(data, cfg, log):
     """Fig. 7: msJE against the number of trees and the leaf size, RFR and RFRC."""
     c = data.correction
     rs, nj = cfg["random_state"], cfg["n_jobs"]
-    out = _sweep_table(cfg, ("RFR", "RFRC"))
-    for key, v, T, leaf in _sweep_points(cfg):
+    names = ("RFR", "RFRC") if cfg["sweep_cascade"] else ("RFR",)
+
+    def evaluate(T, leaf):
         base = OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj)
-        models = [("RFR", base)]
-        if cfg["sweep_cascade"]:
-            models.append(("RFRC", CascadeRegressor(base, n_layers=cfg["n_layers"])))
-        for name, model in models:
-            model.fit(c.X_train, c.y_train)
-            out[key][name].append(mean_sum_joint_error(c.y_test, model.predict(c.X_test)))
-        log(f"fig 7     {key}={v}: " + "  ".join(f"{n} {out[key][n][-1]:.4f}" for n, _ in models))
+        models = [base, CascadeRegressor(base, n_layers=cfg["n_layers"])][: len(names)]
+        return [mean_sum_joint_error(c.y_test, m.fit(c.X_train, c.y_train).predict(c.X_test)) for m in models]
+
+    out = _sweep(cfg, names, evaluate, log, "fig 7    ")
+    out["trees"].setdefault("RFRC", [])
+    out["leaf_size"].setdefault("RFRC", [])
     return out
 
 
@@ -372,15 +389,15 @@ def tag_sweeps(data, cfg, log, tag_params):
     """Fig. 9: tag RMS against trees and leaf size, RFR and RFRT."""
     t = data.tagging
     rs = cfg["random_state"]
-    out = _sweep_table(cfg, ("RFR", "RFRT"))
-    for key, v, T, leaf in _sweep_points(cfg):
+
+    def evaluate(T, leaf):
         forest = baselines.rfr_tagger(T, leaf, random_state=rs).fit(t.X_train, t.tags_train)
-        out[key]["RFR"].append(tag_rms_error(t.tags_test, forest.predict(t.X_test)))
         rfrt = TemporalSmoother(FrozenEstimator(forest), bounds=(0.0, 1.0), **tag_params)
         rfrt.fit(t.X_train, t.tags_train, groups=t.groups_train)
-        out[key]["RFRT"].append(tag_rms_error(t.tags_test, rfrt.predict(t.X_test, groups=t.groups_test)))
-        log(f"fig 9     {key}={v}: RFR {out[key]['RFR'][-1]:.4f}  RFRT {out[key]['RFRT'][-1]:.4f}")
-    return out
+        return [tag_rms_error(t.tags_test, forest.predict(t.X_test)),
+                tag_rms_error(t.tags_test, rfrt.predict(t.X_test, groups=t.groups_test))]
+
+    return _sweep(cfg, ("RFR", "RFRT"), evaluate, log, "fig 9    ")
 
 
 def throw_experiment(cfg, log):
