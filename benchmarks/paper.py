@@ -324,7 +324,7 @@ def exemplar_coverage(cfg, log):
 def tag_experiments(data, cfg, log):
     t = data.tagging
     Xtr, ytr, gtr, Xte, yte, gte = t.X_train, t.tags_train, t.groups_train, t.X_test, t.tags_test, t.groups_test
-    rs, nj = cfg["random_state"], cfg["n_jobs"]
+    rs = cfg["random_state"]
     rfr_tag = lambda: baselines.rfr_tagger(cfg["n_estimators"], cfg["min_samples_leaf"], random_state=rs)
     rms, preds = {}, {}
 

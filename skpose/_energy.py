@@ -208,7 +208,6 @@ def _best(frames, Y):
 
 def _minimize_1d(frames, tol, max_iter):
     """Exact dense search over the hull of candidates and prior, then refinement."""
-    n = frames.Cc.shape[0]
     pts = frames.Cc[:, :, 0] if frames.prior is None else np.concatenate([frames.Cc[:, :, 0], frames.prior], 1)
     lo, hi = pts.min(axis=1), pts.max(axis=1)
     if frames.lo is not None:

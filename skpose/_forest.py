@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
 from sklearn.ensemble import RandomForestRegressor
 from sklearn.utils._param_validation import StrOptions
 

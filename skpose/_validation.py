@@ -271,7 +271,7 @@ def validate_skeleton_data(
         # The checks validate_data would run on a plain float64 array, without
         # its overhead (it dominates the latency of a streamed frame).
         if np.isinf(X).any():
-            raise ValueError(f"Input X contains infinity or a value too large for dtype('float64').")
+            raise ValueError("Input X contains infinity or a value too large for dtype('float64').")
     elif only_X:
         X = validate_data(estimator, X, reset=reset, ensure_all_finite="allow-nan", **kwargs)
     else:

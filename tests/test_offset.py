@@ -13,7 +13,6 @@ from sklearn.multioutput import MultiOutputRegressor
 
 from conftest import toy_skeletons
 from skpose import (
-    KINECT20,
     NearestExemplarRegressor,
     OffsetForestRegressor,
     OffsetRegressor,
