@@ -20,7 +20,7 @@ import numpy as np
 
 from ._scale import scale_from_positions
 
-__all__ = ["TARGETS", "encode_target", "decode_target"]
+__all__ = ["TARGETS", "check_positive_scale", "encode_target", "decode_target"]
 
 TARGETS = ("offset", "absolute", "exemplar")
 
@@ -38,7 +38,7 @@ def encode_target(kind, truth, reference, input_scale, skeleton):
         return (truth - reference) / input_scale[:, None, None]
     if kind == "absolute":
         truth_scale = scale_from_positions(truth, skeleton)
-        _check_positive(truth_scale, "ground-truth skeletons (y)")
+        check_positive_scale(truth_scale, "ground-truth skeletons (y)")
         return _centred(truth, 0) / truth_scale[:, None, None]
     if kind == "exemplar":
         return _centred(truth, 0) / input_scale[:, None, None]
@@ -71,7 +71,7 @@ def decode_target(kind, values, reference, inputs, input_scale):
     return out
 
 
-def _check_positive(scale, what):
+def check_positive_scale(scale, what):
     bad = np.flatnonzero(~(scale > 0))
     if bad.size:
         raise ValueError(
@@ -79,5 +79,3 @@ def _check_positive(scale, what):
             "they cannot be normalised (Eq. 3)."
         )
 
-
-check_positive_scale = _check_positive

@@ -26,6 +26,11 @@ from ._validation import check_groups, sequence_indices
 __all__ = ["TemporalSmoother"]
 
 
+def _world_unit(scale):
+    """Per-frame factor from normalised to world units; 1 for a degenerate (zero-scale) skeleton."""
+    return np.where(scale > 0, scale, 1.0)
+
+
 class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
     """Temporal consistency over the candidates' density (Shen et al. 2012, Sec. 3.3.4, 3.4).
 
@@ -218,7 +223,7 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         gain = K[np.argmin(v2 * (1 - K) ** 2 / K**2 + r * K / (2 - K))]
         sigma2 = alpha * (1.0 - gain) / ((1.0 - alpha) * gain)
         _, scale = self._candidates(X)
-        unit = float(np.median(np.where(scale > 0, scale, 1.0)))
+        unit = float(np.median(_world_unit(scale)))
         return float(max(np.sqrt(sigma2), 1e-3) / unit)
 
     def _residual_variance(self, X, y, groups, params):
@@ -251,7 +256,7 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         return values, np.ascontiguousarray(scale, dtype=np.float64)
 
     def _inv_s2(self, scale):
-        sigma = self.bandwidth_ * np.where(scale > 0, scale, 1.0)
+        sigma = self.bandwidth_ * _world_unit(scale)
         return 1.0 / sigma**2
 
     def _first(self, C):

@@ -132,7 +132,7 @@ def check_positions(positions, skeleton, *, name="positions"):
         arr = arr[None, :]
     if arr.ndim != 2:
         raise ValueError(f"{name} must be 2-D rows or (n, J, 3), got shape {arr.shape}.")
-    has_conf, _ = skeleton_layout(arr.shape[1], sk)
+    skeleton_layout(arr.shape[1], sk)  # raises for a wrong column count
     return arr[:, : sk.n_position_columns].reshape(arr.shape[0], sk.n_joints, 3)
 
 
