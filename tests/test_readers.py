@@ -791,5 +791,5 @@ def test_resample():
     np.testing.assert_allclose(resample(nan, 4.0, 8.0), [0, np.nan, np.nan, np.nan, 2.0, 2.5, 3.0])
     mask = np.array([False, True, False, False])
     assert resample(mask, 4.0, 8.0).tolist() == [False, True, True, True, False, False, False]
-    with pytest.raises(ValueError, match="positive"):
+    with pytest.raises(ValueError, match=r"'frame_rate' parameter of resample must be a float in the range \(0"):
         resample(values, 0.0, 30.0)

@@ -1,142 +1,22 @@
-"""Actions as keyframed joint-angle curves, and their synthesis into channel curves over time.
+"""The actions the generator can perform, by name.
 
-An :class:`Action` is a table of keyframes (a pose plus its tag) over the rig
-channels, a sampler for the durations between keyframes, and a function that
-varies the keyframes per subject and per sequence (swing plane, backswing
-length, stance, ...). Synthesis interpolates the keyframes in time with a
-monotone cubic, holds the first and last pose before and after the action,
-and adds slow postural sway, so the ground truth moves continuously and
-the tag rises monotonically from 0 to 1.
+Each action is an :class:`~skpose.datasets._keyframes.Action` (keyframed
+joint-angle curves with their tags) defined in a module of its own; this
+registry is the one place that lists them.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable
+from ._golf import GOLF
+from ._throw import THROW
 
-import numpy as np
+__all__ = ["ACTIONS", "check_action"]
 
-from ._curves import hermite_keyframes, smooth_noise
-from ._rig import CHANNELS, LENGTH_CHANNELS
-
-_INDEX = {c: i for i, c in enumerate(CHANNELS)}
+ACTIONS = {"golf": GOLF, "throw": THROW}
 
 
-@dataclass(frozen=True)
-class Action:
-    """A keyframed action.
-
-    Attributes
-    ----------
-    name : str
-    keyframe_names : tuple of str
-    tags : ndarray of shape (n_keys,)
-        Increasing stage values, 0 for the first keyframe and 1 for the last.
-    table : ndarray of shape (n_keys, n_channels)
-        Channel values of each keyframe for a right-handed performer.
-    sample_durations : callable
-        ``sample_durations(rng, tempo)`` -> seconds between consecutive
-        keyframes; ``tempo`` is a dict of subject-level timing draws.
-    sample_tempo : callable
-        ``sample_tempo(rng)`` -> dict of per-subject timing preferences.
-    vary : callable
-        ``vary(table, rng, amount)`` -> a varied copy of the table; ``amount``
-        is 1 for a new subject and smaller for another take of the same one.
-    grip : bool
-        Whether the hands hold a club together (golf).
-    """
-
-    name: str
-    keyframe_names: tuple
-    tags: np.ndarray
-    table: np.ndarray
-    sample_durations: Callable
-    sample_tempo: Callable
-    vary: Callable
-    grip: bool = False
-
-    def key(self, name):
-        """Row of keyframe ``name`` in :attr:`table`."""
-        return self.keyframe_names.index(name)
-
-
-def channel(name):
-    """Column of channel ``name``; an unknown name is a bug in a keyframe table."""
-    try:
-        return _INDEX[name]
-    except KeyError:
-        raise KeyError(f"Unknown rig channel {name!r}.") from None
-
-
-def build_table(base, keyframes):
-    """Stack keyframe dicts (each overriding the previous keyframe) into a table.
-
-    Each keyframe inherits the values of the one before it, so a table only
-    lists what changes from pose to pose.
-    """
-    row = np.zeros(len(CHANNELS))
-    for name, value in base.items():
-        row[channel(name)] = value
-    rows = []
-    for overrides in keyframes:
-        row = row.copy()
-        for name, value in overrides.items():
-            row[channel(name)] = value
-        rows.append(row)
-    return np.array(rows)
-
-
-# Foot placement is set by the keyframes alone: planted feet neither sway nor
-# get jittered, so they never slide.
-_PLANTED = ("foot_", "toe_out", "heel")
-# Slow postural sway: standard deviation (degrees or metres) and time scale.
-_SWAY_DEG = 0.8
-_SWAY_M = 0.004
-_SWAY_SIGMA_S = 0.35
-
-
-def _is_planted(name):
-    return any(part in name for part in _PLANTED)
-
-
-def _per_channel(degrees, metres):
-    return np.array([
-        0.0 if _is_planted(c) else metres if c in LENGTH_CHANNELS else degrees for c in CHANNELS
-    ])
-
-
-def jitter_table(table, rng, degrees, metres):
-    """Independent Gaussian jitter on every keyframe value (a performer's idiosyncrasy)."""
-    return table + rng.standard_normal(table.shape) * _per_channel(degrees, metres)
-
-
-def action_frames(durations, frame_rate):
-    """Frames from the first to the last keyframe (at least one per segment)."""
-    return max(int(round(float(np.sum(durations)) * frame_rate)), len(durations))
-
-
-def synthesize(action, table, durations, n_before, n_after, frame_rate, rng):
-    """Channel curves and tags of one sequence.
-
-    The action starts at frame ``n_before`` (after a held first pose) and its
-    last keyframe is frame ``n_before + n_action``, followed by ``n_after``
-    frames of the held last pose, so ``n_frames = n_before + n_action + 1 + n_after``
-    with ``n_action = action_frames(durations, frame_rate)``.
-
-    Returns
-    -------
-    channels : dict of str -> ndarray of shape (n_frames,)
-    tags : ndarray of shape (n_frames,)
-    """
-    durations = np.asarray(durations, dtype=np.float64)
-    n_action = action_frames(durations, frame_rate)
-    # Stretch the segments so the last keyframe falls exactly on a frame.
-    durations = durations * (n_action / frame_rate) / durations.sum()
-    t_keys = n_before / frame_rate + np.concatenate([[0.0], np.cumsum(durations)])
-    n_frames = n_before + n_action + 1 + n_after
-    t = np.arange(n_frames) / frame_rate
-    curves = hermite_keyframes(t_keys, table, t)
-    tags = np.clip(hermite_keyframes(t_keys, action.tags[:, None], t)[:, 0], 0.0, 1.0)
-    sway = smooth_noise(rng, n_frames, (len(CHANNELS),), _SWAY_SIGMA_S * frame_rate)
-    curves = curves + _per_channel(_SWAY_DEG, _SWAY_M) * sway
-    return {c: curves[:, i] for i, c in enumerate(CHANNELS)}, tags
+def check_action(action):
+    """The :class:`Action` named ``action``; a ValueError lists the known names."""
+    if not isinstance(action, str) or action not in ACTIONS:
+        raise ValueError(f"Unknown action {action!r}; choose one of {sorted(ACTIONS)}.")
+    return ACTIONS[action]

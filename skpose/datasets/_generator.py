@@ -3,16 +3,17 @@
 from __future__ import annotations
 
 import math
+from numbers import Integral, Real
 
+from sklearn.utils._param_validation import Interval, StrOptions
+
+from .._params import PAIR, POSITIVE, RANDOM_STATE, check_pair, validate_args
 from .._skeleton import KINECT20
-from ._camera import Camera
-from ._checks import check_action, check_count, check_frame_rate, check_range, check_share
-from ._kinect import simulate_kinect
+from ._actions import ACTIONS, check_action
 from ._seeding import seed_sequence
-from ._splits import load_paper_splits
 from ._synthesis import Settings, plan_sequences, render
 
-__all__ = ["Camera", "make_swings", "simulate_kinect", "load_paper_splits"]
+__all__ = ["make_swings"]
 
 
 def _describe(action, n_sequences, n_frames, n_subjects):
@@ -30,6 +31,20 @@ def _describe(action, n_sequences, n_frames, n_subjects):
     )
 
 
+@validate_args({
+    "n_sequences": [Interval(Integral, 1, None, closed="left")],
+    "action": [StrOptions(set(ACTIONS))],
+    "n_subjects": [Interval(Integral, 1, None, closed="left"), None],
+    "left_handed": [Interval(Real, 0, 1, closed="both")],
+    "hold_before": PAIR,
+    "hold_after": PAIR,
+    "view_range": PAIR,
+    "distance_range": PAIR,
+    "camera_height_range": PAIR,
+    "height_range": PAIR,
+    "frame_rate": POSITIVE,
+    "random_state": RANDOM_STATE,
+})
 def make_swings(
     n_sequences=10,
     action="golf",
@@ -116,23 +131,21 @@ def make_swings(
     >>> data.keyframes["front swing"]
     0.95
     """
-    n_sequences = check_count(n_sequences, "n_sequences")
     act = check_action(action)
     if n_subjects is None:
         n_subjects = math.ceil(n_sequences / 4)
-    n_subjects = check_count(n_subjects, "n_subjects")
     if n_subjects > n_sequences:
         raise ValueError(f"n_subjects ({n_subjects}) cannot exceed n_sequences ({n_sequences}).")
     settings = Settings(
         n_subjects=n_subjects,
-        left_handed=check_share(left_handed, "left_handed"),
-        hold_before=check_range(hold_before, "hold_before", 0.0, 600.0),
-        hold_after=check_range(hold_after, "hold_after", 0.0, 600.0),
-        view_range=check_range(view_range, "view_range", -180.0, 180.0),
-        distance_range=check_range(distance_range, "distance_range", 0.8, 8.0),
-        camera_height_range=check_range(camera_height_range, "camera_height_range", 0.0, 3.0),
-        height_range=check_range(height_range, "height_range", 1.0, 2.3),
-        frame_rate=check_frame_rate(frame_rate),
+        left_handed=float(left_handed),
+        hold_before=check_pair(hold_before, "hold_before", 0.0, 600.0),
+        hold_after=check_pair(hold_after, "hold_after", 0.0, 600.0),
+        view_range=check_pair(view_range, "view_range", -180.0, 180.0),
+        distance_range=check_pair(distance_range, "distance_range", 0.8, 8.0),
+        camera_height_range=check_pair(camera_height_range, "camera_height_range", 0.0, 3.0),
+        height_range=check_pair(height_range, "height_range", 1.0, 2.3),
+        frame_rate=float(frame_rate),
     )
     plans = plan_sequences(act, n_sequences, settings, seed_sequence(random_state))
     data = render(act, plans, settings.frame_rate)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._actions import Action, build_table, channel, jitter_table
+from ._keyframes import Action, build_table, channel, jitter_table
 
 _KEYFRAMES = (
     ("address", 0.0, {}),

@@ -33,11 +33,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import lfilter
 
+from .._params import POSITIVE, RANDOM_STATE, validate_args
 from .._scale import scale_from_positions
 from .._skeleton import KINECT20
 from .._validation import check_groups, check_positions, flatten_skeleton, sequence_indices
 from ._camera import FIELD_OF_VIEW, Camera
-from ._checks import check_frame_rate
 from ._curves import smooth_noise
 from ._occlusion import BLOCKED, occlusion, visibility_strength
 from ._rotations import unit
@@ -326,6 +326,13 @@ def _clamp_to_view(est, P):
     return outside
 
 
+@validate_args({
+    "gt": ["array-like"],
+    "camera": [Camera, list, tuple, None],
+    "groups": ["array-like", None],
+    "frame_rate": POSITIVE,
+    "random_state": RANDOM_STATE,
+})
 def simulate_kinect(gt, camera, *, groups=None, frame_rate=30.0, random_state=None):
     """Simulate what a Kinect v1 skeleton tracker reports for ground-truth motion.
 
@@ -385,7 +392,7 @@ def simulate_kinect(gt, camera, *, groups=None, frame_rate=30.0, random_state=No
         raise ValueError("gt is empty: at least one frame is needed.")
     if not np.all(np.isfinite(P)):
         raise ValueError("gt contains NaN or infinite joint positions.")
-    frame_rate = check_frame_rate(frame_rate)
+    frame_rate = float(frame_rate)
     sequences = sequence_indices(check_groups(groups, n))
     if camera is None:
         cameras = [None] * len(sequences)

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import numbers
+from numbers import Real
 
 import numpy as np
-
 from sklearn.utils import Bunch
+from sklearn.utils._param_validation import Interval, StrOptions
 
-from ._checks import check_action
+from .._params import RANDOM_STATE, validate_args
+from ._actions import ACTIONS, check_action
 from ._seeding import seed_sequence
 from ._synthesis import Settings, fit_frame_total, plan_sequences, render
 
@@ -27,6 +28,12 @@ PAPER_PROTOCOL = {
 _SEQUENCES_PER_SUBJECT = 4
 
 
+@validate_args({
+    "scale": [Interval(Real, 0, 10, closed="right")],
+    "action": [StrOptions(set(ACTIONS))],
+    "subjects": [StrOptions({"disjoint", "shared"})],
+    "random_state": RANDOM_STATE,
+})
 def load_paper_splits(*, scale=1.0, action="golf", subjects="disjoint", random_state=0):
     """Generated stand-ins for the paper's correction and tagging data sets.
 
@@ -82,11 +89,7 @@ def load_paper_splits(*, scale=1.0, action="golf", subjects="disjoint", random_s
     >>> set(c.subject_train) & set(c.subject_test)
     set()
     """
-    if isinstance(scale, bool) or not isinstance(scale, numbers.Real) or not 0 < scale <= 10:
-        raise ValueError(f"scale must be a number in (0, 10], got {scale!r}.")
     act = check_action(action)
-    if subjects not in ("disjoint", "shared"):
-        raise ValueError(f"subjects must be 'disjoint' or 'shared', got {subjects!r}.")
     seed = seed_sequence(random_state)
     out = Bunch(frame_rate=Settings.frame_rate, action=action, subjects=subjects)
     next_subject, next_group = 0, 0

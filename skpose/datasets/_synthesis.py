@@ -17,7 +17,7 @@ from sklearn.utils import Bunch
 
 from .._skeleton import KINECT20
 from .._validation import flatten_skeleton
-from ._actions import action_frames, synthesize
+from ._keyframes import action_frames, synthesize
 from ._body import Body, sample_body
 from ._camera import Camera, sample_camera
 from ._kinect import track

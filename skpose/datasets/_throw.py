@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._actions import Action, build_table, channel, jitter_table
+from ._keyframes import Action, build_table, channel, jitter_table
 
 _READY = {
     "pelvis_tilt": 4, "trunk_flex": 4, "neck_flex": 5,
