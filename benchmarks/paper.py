@@ -39,7 +39,9 @@ from skpose import (
     baselines,
 )
 from skpose.datasets import load_paper_splits, make_swings
-from skpose.metrics import mean_sum_joint_error, per_joint_error, sum_joint_errors, tag_rms_error
+from skpose.metrics import mean_sum_joint_error, per_joint_error, tag_rms_error
+
+from paper_report import figures, markdown
 
 # The paper's numbers (Sec. 4.1.2, 4.2.2, Table 1). RFRA is shown only as a bar.
 PAPER = {
@@ -454,204 +456,6 @@ def runtime(data, cfg, log, tag_params):
     return out
 
 
-# ------------------------------------------------------------------------------- figures
-
-
-def figures(results, data, out_dir, log):
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        from skpose import plotting
-    except ImportError:
-        log("figures   matplotlib missing: tables only (pip install 'skpose[plot]')")
-        return []
-    written = []
-
-    def save(fig, name):
-        path = out_dir / name
-        fig.savefig(path, dpi=110, bbox_inches="tight")
-        plt.close(fig)
-        written.append(name)
-
-    sk = results["skeleton"]
-    names = [n for n in sk["msJE"]]
-    fig, ax = plt.subplots(figsize=(9, 4))
-    ax.barh(names[::-1], [sk["msJE"][n] for n in names[::-1]], color="tab:blue")
-    ax.set_xlabel("msJE (m)")
-    ax.set_title("Fig. 6(a): skeleton correction, generated test set")
-    save(fig, "fig6a.png")
-
-    # Fig. 6(b): four occluded test frames where RFRC helps most: GT, ST, K-SYS, RFRC
-    c = data.correction
-    preds = sk["_preds"]
-    gain = sum_joint_errors(c.y_test, c.X_test[:, :60]) - sum_joint_errors(c.y_test, preds["RFRC"])
-    occluded = np.any(c.X_test[:, 60:] < 0.5, axis=1)
-    candidates = np.flatnonzero(occluded)
-    picks = candidates[np.argsort(gain[candidates])[::-1]]
-    chosen = []
-    for i in picks:  # distinct sequences
-        if all(c.groups_test[i] != c.groups_test[j] for j in chosen):
-            chosen.append(i)
-        if len(chosen) == 4:
-            break
-    fig, axes = plt.subplots(len(chosen), 4, figsize=(10, 2.8 * len(chosen)), squeeze=False)
-    for row, i in enumerate(chosen):
-        for col, (title, frame) in enumerate(
-            (("GT", c.y_test[i]), ("ST", c.X_test[i]), ("K-SYS", preds["K-SYS"][i]), ("RFRC", preds["RFRC"][i]))
-        ):
-            ax = axes[row, col]
-            plotting.plot_skeleton(ax, frame, view="front")
-            ax.set_title(title if row == 0 else "")
-            ax.set_xticks([])
-            ax.set_yticks([])
-            ax.set_xlabel("")
-            ax.set_ylabel("")
-    fig.suptitle("Fig. 6(b): example test frames")
-    save(fig, "fig6b.png")
-
-    sw = results["skeleton_sweeps"]
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
-    plotting.plot_sweep(axes[0], sw["trees"]["x"], {k: v for k, v in sw["trees"].items() if k != "x" and v},
-                        xlabel="number of trees", ylabel="msJE (m)")
-    plotting.plot_sweep(axes[1], sw["leaf_size"]["x"], {k: v for k, v in sw["leaf_size"].items() if k != "x" and v},
-                        xlabel="leaf size", ylabel="msJE (m)")
-    fig.suptitle("Fig. 7: training parameters, skeleton correction")
-    save(fig, "fig7.png")
-
-    tg = results["tag"]
-    names = list(tg["rms"])
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.barh(names[::-1], [tg["rms"][n] for n in names[::-1]], color="tab:green")
-    ax.set_xlabel("tag RMS")
-    ax.set_title("Fig. 8(a): tag prediction, generated test set")
-    save(fig, "fig8a.png")
-
-    ts = results["tag_training_size"]
-    fig, ax = plt.subplots(figsize=(5, 3.5))
-    plotting.plot_sweep(
-        ax, ts["train_folds"], {k: [v["mean"] for v in ts[k]] for k in ("RFRT", "K-SYS")},
-        xlabel="training folds N_t (of 10)", ylabel="tag RMS",
-        yerr={k: [v["std"] for v in ts[k]] for k in ("RFRT", "K-SYS")},
-    )
-    ax.set_title("Fig. 8(b): training set size (10 trees)")
-    save(fig, "fig8b.png")
-
-    yte, gte = tg["_test"]
-    seqs = [s for s in dict.fromkeys(gte)][:3]
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.2))
-    for ax, s in zip(axes, seqs):
-        rows = gte == s
-        plotting.plot_tag_curves(ax, {
-            "annotated": yte[rows], "K-SYS": tg["_preds"]["K-SYS"][rows],
-            "RFR": tg["_preds"]["RFR"][rows], "RFRT": tg["_preds"]["RFRT"][rows],
-        })
-        ax.set_title(f"sequence {s}")
-    fig.suptitle("Fig. 8(c): tag curves of three test sequences")
-    save(fig, "fig8c.png")
-
-    sw = results["tag_sweeps"]
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
-    plotting.plot_sweep(axes[0], sw["trees"]["x"], {k: sw["trees"][k] for k in ("RFR", "RFRT")},
-                        xlabel="number of trees", ylabel="tag RMS")
-    plotting.plot_sweep(axes[1], sw["leaf_size"]["x"], {k: sw["leaf_size"][k] for k in ("RFR", "RFRT")},
-                        xlabel="leaf size", ylabel="tag RMS")
-    fig.suptitle("Fig. 9: training parameters, tag prediction")
-    save(fig, "fig9.png")
-    log(f"figures   wrote {', '.join(written)}")
-    return written
-
-
-# -------------------------------------------------------------------------------- report
-
-
-def _fmt(v, digits=4):
-    return "—" if v is None else f"{v:.{digits}f}"
-
-
-def markdown(results):
-    cfg = results["config"]
-    lines = [
-        "# skpose: the paper's experiments on generated data",
-        "",
-        f"Command: `python benchmarks/paper.py{' --quick' if cfg['quick'] else ''} --random-state {cfg['random_state']}`"
-        f" — skpose {cfg['skpose']}, scikit-learn {cfg['sklearn']}, numpy {cfg['numpy']}, Python {cfg['python']},"
-        f" {cfg['machine']}; {results['elapsed_s'] / 60:.1f} min.",
-        "",
-        "Data: `skpose.datasets.load_paper_splits` (generated swings, simulated Kinect v1 input; train and test"
-        " golfers differ). The paper's numbers are from its own (unpublished) data: compare the ratios.",
-        "",
-        "## Fig. 6(a): skeleton correction (msJE, metres, test set)",
-        "",
-        "| method | msJE | ratio to input | paper msJE | paper ratio |",
-        "|---|---|---|---|---|",
-    ]
-    sk = results["skeleton"]
-    base, pbase = sk["msJE"]["Input"], PAPER["skeleton"]["Input"]
-    for name, v in sk["msJE"].items():
-        p = PAPER["skeleton"].get(name)
-        lines.append(f"| {name} | {v:.4f} | {v / base:.3f} | {_fmt(p)} | {'—' if p is None else f'{p / pbase:.3f}'} |")
-    lines += ["", "Chosen by hold-out grid search (bandwidth in normalised units, alpha):", ""]
-    for name, t in sk["tuning"].items():
-        lines.append(f"- {name}: bandwidth = {t['chosen']['bandwidth']}, alpha = {t['chosen']['alpha']}")
-    lines += ["", "Error reduction against the input on inferred (occluded) and tracked joints"
-              " (paper: 44 % and 16 % with and without occlusion):", "",
-              "| model | inferred joints | tracked joints | share of joints inferred |", "|---|---|---|---|"]
-    for name, occ in sk["occlusion_reduction"].items():
-        lines.append(f"| {name} | {100 * occ['with occlusion']:.1f} % | {100 * occ['without occlusion']:.1f} % |"
-                     f" {100 * occ['fraction of joints inferred']:.1f} % |")
-    sw = results["skeleton_sweeps"]
-    lines += ["", "## Fig. 7: msJE against trees and leaf size", ""]
-    for key, label in (("trees", "trees"), ("leaf_size", "leaf size")):
-        names = [n for n in ("RFR", "RFRC") if sw[key][n]]
-        lines += [f"| {label} | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
-        lines += [f"| {x} | " + " | ".join(f"{sw[key][n][i]:.4f}" for n in names) + " |"
-                  for i, x in enumerate(sw[key]["x"])]
-        lines.append("")
-    cov = results["exemplar_coverage"]
-    lines += ["## K-SYS against training coverage (msJE; separate generated test set)", "",
-              f"Input msJE {cov['Input']:.4f}.", "", "| training swings | frames | K-SYS | RFR |", "|---|---|---|---|"]
-    lines += [f"| {n} | {f} | {k:.4f} | {r:.4f} |" for n, f, k, r in
-              zip(cov["train_sequences"], cov["train_frames"], cov["K-SYS"], cov["RFR"])]
-    lines.append("")
-    tg = results["tag"]
-    kb, pkb = tg["rms"]["K-SYS"], PAPER["tag"]["K-SYS"]
-    lines += ["", "## Fig. 8(a): tag prediction (RMS, test set)", "",
-              "| method | RMS | ratio to K-SYS | paper RMS | paper ratio |", "|---|---|---|---|---|"]
-    for name, v in tg["rms"].items():
-        p = PAPER["tag"].get(name)
-        lines.append(f"| {name} | {v:.4f} | {v / kb:.3f} | {_fmt(p)} | {'—' if p is None else f'{p / pkb:.3f}'} |")
-    ch = tg["tuning"]["RFRT"]["chosen"]
-    lines += ["", f"RFRT: bandwidth = {ch['bandwidth']}, alpha = {ch['alpha']} (hold-out grid search).", ""]
-    ts = results["tag_training_size"]
-    lines += ["## Fig. 8(b): training on N_t of 10 folds (10 trees, mean ± std)", "",
-              "| N_t | RFRT | K-SYS |", "|---|---|---|"]
-    for n, a, b in zip(ts["train_folds"], ts["RFRT"], ts["K-SYS"]):
-        lines.append(f"| {n} | {a['mean']:.4f} ± {a['std']:.4f} | {b['mean']:.4f} ± {b['std']:.4f} |")
-    sw = results["tag_sweeps"]
-    lines += ["", "## Fig. 9: tag RMS against trees and leaf size", "", "| trees | RFR | RFRT |", "|---|---|---|"]
-    lines += [f"| {x} | {a:.4f} | {b:.4f} |" for x, a, b in zip(sw["trees"]["x"], sw["trees"]["RFR"], sw["trees"]["RFRT"])]
-    lines += ["", "| leaf size | RFR | RFRT |", "|---|---|---|"]
-    lines += [f"| {x} | {a:.4f} | {b:.4f} |" for x, a, b in
-              zip(sw["leaf_size"]["x"], sw["leaf_size"]["RFR"], sw["leaf_size"]["RFRT"])]
-    th = results["throw"]
-    lines += ["", "## Sec. 4.2.2: football throw (tag RMS)", "", "| method | RMS | paper |", "|---|---|---|",
-              f"| RFRT | {th['RFRT']:.4f} | 0.0791 |", f"| K-SYS | {th['K-SYS']:.4f} | 0.0883 |",
-              f"| RFR | {th['RFR']:.4f} | — |"]
-    rt = results["runtime_ms_per_frame"]
-    lines += ["", "## Table 1: milliseconds per frame (one frame at a time, one core)", "",
-              "| trees | RFR skeleton | paper (Xbox) | RFRT tags | paper (Xbox) |", "|---|---|---|---|---|"]
-    for T in rt["RFR (skeleton)"]:
-        pr = PAPER["runtime_ms_per_frame"]["RFR (skeleton)"].get(T)
-        pt = PAPER["runtime_ms_per_frame"]["RFRT (tag)"].get(T)
-        lines.append(f"| {T} | {rt['RFR (skeleton)'][T]:.3f} | {_fmt(pr, 1)} | {rt['RFRT (tag)'][T]:.3f} | {_fmt(pt, 1)} |")
-    if results.get("figures"):
-        lines += ["", "## Figures", ""] + [f"![{f}]({f})" for f in results["figures"]]
-    return "\n".join(lines) + "\n"
-
-
 def _public(obj):
     """Drop private entries (predictions, models) and make the rest JSON-safe."""
     if isinstance(obj, dict):
@@ -688,7 +492,7 @@ def main(argv=None):
     cfg = _config(args.quick, args.random_state, args.n_jobs)
     log("data      load_paper_splits() ...")
     data = _thin_tests(load_paper_splits(random_state=args.random_state), cfg["test_fraction"])
-    results = {"config": cfg}
+    results = {"config": cfg, "paper": PAPER}
     results["skeleton"] = skeleton_experiments(data, cfg, log)
     results["skeleton_sweeps"] = skeleton_sweeps(data, cfg, log)
     results["exemplar_coverage"] = exemplar_coverage(cfg, log)
@@ -700,7 +504,6 @@ def main(argv=None):
     results["runtime_ms_per_frame"] = runtime(data, cfg, log, tag_params)
     results["figures"] = figures(results, data, out_dir, log)
     results["elapsed_s"] = time.perf_counter() - log.start
-    results["paper"] = PAPER
     report = markdown(results)
     (out_dir / "paper.md").write_text(report)
     (out_dir / "paper.json").write_text(json.dumps(_public(results), indent=2))

@@ -27,7 +27,6 @@ from threadpoolctl import threadpool_limits
 
 import skpose
 from skpose import CascadeRegressor, OffsetForestRegressor, SkeletonNormalizer, TemporalSmoother, baselines
-from skpose import _fastpath
 from skpose.datasets import load_paper_splits
 
 # Parameters the hold-out grid search of benchmarks/paper.py picks on this data.
@@ -150,7 +149,7 @@ def run(quick=False, random_state=0, trees=(10, 20, 30, 50)):
     out["config"] = {
         "quick": quick, "trees": list(trees), "stream_frames": n_frames, "batch_frames": int(len(c.X_test)),
         "skeleton_smoothing": SKELETON_SMOOTHING, "tag_smoothing": {k: v for k, v in TAG_SMOOTHING.items()},
-        "numba": _fastpath.available(), "skpose": skpose.__version__, "sklearn": sklearn.__version__,
+        "numba": skpose.show_versions(as_dict=True)["compiled_kernels"], "skpose": skpose.__version__, "sklearn": sklearn.__version__,
         "numpy": np.__version__, "python": platform.python_version(), "machine": platform.platform(),
     }
     out["targets"] = {name: bool(check(out)) for name, check in TARGETS.items()} if 50 in trees else {}

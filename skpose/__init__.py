@@ -18,11 +18,55 @@ Data convention
 * Joints follow the Kinect SDK v1 order (see :data:`KINECT20`).
 
 See ``docs/data-format.rst`` for the full description.
+
+Module structure
+----------------
+The method, step by step (paper section and equations -> module):
+
+* skeleton model, template, stable joints J_S (Sec. 3.2, Fig. 3a) -> ``_skeleton``
+* robust scale lambda(ST) (Eq. 1-2) -> ``_scale``
+* features H(ST), ``SkeletonNormalizer`` (Sec. 3.2) -> ``_normalizer``
+* offsets D = (GT - ST) / lambda and CT = ST + lambda f (Eq. 3, 6), the RFRA and
+  K-SYS targets -> ``_targets``; the offset meta-estimator -> ``_offset``
+* the random forest RFR and its leaf table (Sec. 3.3.2, Eq. 4) -> ``_forest``,
+  ``_leaves``; compact pickles -> ``_compact``
+* per-tree candidates and their kernel density P(D) (Eq. 5, 16) -> ``_candidates``,
+  ``_density``
+* the cascade RFRC (Eq. 7-12) -> ``_cascade``
+* the temporal energy (Eq. 13-18) and its minimisers -> ``_energy`` (numpy
+  reference) and ``_fastpath`` (compiled twin); the model RFRT / RFRCT ->
+  ``_temporal``; batch and streaming of every causal model -> ``_causal``
+* the paper's baselines: K-SYS -> ``_nearest``, LR -> ``_logistic``, the
+  factories -> ``baselines``; classic filters (One Euro, Kinect SDK Holt) -> ``_filters``
+* metrics (Sec. 4.1.1, 4.2.1) -> ``metrics``; figures -> ``plotting``
+* data: generator, simulator, paper splits and readers -> ``datasets``
+
+Support modules: row layout and input checks (``_validation``), missing joints
+(``_missing``), folds over sequences and out-of-fold predictions (``_folds``),
+argument rules (``_params``), shared docstring text (``_docs``),
+batch-independent reductions (``_reduce``), versions (``_info``).
+
+Where to change what:
+
+* a new skeleton (another tracker's joints): a :class:`Skeleton` in ``_skeleton``
+  (names, parents, template, stable joints), registered by name; nothing else
+  is per-skeleton, but the imputation of missing joints (``_missing``) turns
+  the template by the hips' or shoulders' yaw, found by joint name.
+* a new temporal energy term: the checklist in the docstring of ``_energy``
+  (the term and its majoriser there, its twin in ``_fastpath``, the state it
+  needs in ``_temporal``, tests).
+* a new reader: a module per source in ``datasets`` returning the Bunch layout
+  of ``docs/data-format.rst`` (errors through ``datasets/_read_text.file_error``),
+  exported from ``datasets/__init__`` and listed in ``docs/readers.rst``.
+* a new baseline: a factory in ``baselines`` built from skpose and scikit-learn
+  parts, added to ``SKELETON_BASELINES`` or ``TAG_BASELINES``; a new estimator
+  class is picked up by ``tests/test_common.py`` once exported here.
 """
 
 from ._candidates import Candidates, candidates
 from ._cascade import CascadeRegressor
 from ._filters import HoltFilter, OneEuroFilter
+from ._info import show_versions
 from ._forest import OffsetForestRegressor
 from ._leaves import LeafTable
 from ._nearest import NearestExemplarRegressor
@@ -59,6 +103,7 @@ __all__ = [
     "get_skeleton",
     "metrics",
     "register_skeleton",
+    "show_versions",
     "skeleton_scale",
     "unflatten_skeleton",
 ]

@@ -11,11 +11,14 @@ from typing import NamedTuple
 
 import numpy as np
 from sklearn.ensemble import ExtraTreesRegressor, RandomForestRegressor
+from sklearn.frozen import FrozenEstimator
 from sklearn.neighbors import KNeighborsRegressor
 from sklearn.pipeline import Pipeline
+from sklearn.utils._param_validation import HasMethods
 from sklearn.utils.validation import check_is_fitted
 
 from ._leaves import LeafTable
+from ._params import validate_args
 
 __all__ = ["Candidates", "candidates", "candidate_source"]
 
@@ -36,7 +39,7 @@ class Candidates(NamedTuple):
 
 def _unwrap(estimator):
     # FrozenEstimator keeps the fitted model in .estimator and never refits it.
-    while type(estimator).__name__ == "FrozenEstimator" and hasattr(estimator, "estimator"):
+    while isinstance(estimator, FrozenEstimator):
         estimator = estimator.estimator
     return estimator
 
@@ -56,6 +59,13 @@ class _ForestSource:
 
 class _NeighborsSource:
     def __init__(self, knn):
+        # scikit-learn keeps the training targets in the private _y; tests check
+        # that the candidates' mean is the model's prediction.
+        if not hasattr(knn, "_y"):
+            raise TypeError(
+                "This scikit-learn's KNeighborsRegressor keeps no training targets in '_y'; "
+                "skpose cannot read its neighbours' targets as candidates."
+            )
         self.knn = knn
 
     def __call__(self, X):
@@ -109,6 +119,7 @@ def candidate_source(estimator):
     )
 
 
+@validate_args({"estimator": [HasMethods(["fit", "predict"])], "X": ["array-like"]})
 def candidates(estimator, X):
     """Per-tree or per-neighbour predictions of a fitted model, with the frame scale.
 

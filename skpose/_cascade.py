@@ -6,17 +6,19 @@ from numbers import Integral, Real
 
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
-from sklearn.model_selection import GroupKFold, KFold, check_cv
 from sklearn.utils._param_validation import HasMethods, Interval
 
 from ._candidates import Candidates
+from ._folds import out_of_fold_predict, sequence_cv
+from ._forest import default_estimator
 from ._offset import _BaseOffsetRegressor
+from ._targets import SkeletonTargetTagsMixin
 from ._validation import check_fitted, check_groups, validate_skeleton_data
 
 __all__ = ["CascadeRegressor"]
 
 
-class CascadeRegressor(RegressorMixin, BaseEstimator):
+class CascadeRegressor(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
     """Cascaded offset regression, RFRC (Shen et al. 2012, Sec. 3.3.3).
 
     Layer 0 is Eq. 7-8: :math:`CT^{(1)} = ST + \\lambda(ST) f^{(0)}(H(ST))`. Layer
@@ -84,16 +86,13 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
         self.learning_rate = learning_rate
 
     def _base(self):
-        if self.estimator is None:
-            from ._forest import OffsetForestRegressor
-
-            return OffsetForestRegressor()
-        if not isinstance(self.estimator, _BaseOffsetRegressor):
+        base = default_estimator(self.estimator)
+        if not isinstance(base, _BaseOffsetRegressor):
             raise TypeError(
                 "CascadeRegressor layers must be skpose offset estimators (OffsetForestRegressor, "
-                f"OffsetRegressor, NearestExemplarRegressor), got {type(self.estimator).__name__}."
+                f"OffsetRegressor, NearestExemplarRegressor), got {type(base).__name__}."
             )
-        return self.estimator
+        return base
 
     @staticmethod
     def _layer_input(X, current):
@@ -120,14 +119,7 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
         )
         if groups is not None:
             groups = check_groups(groups, X.shape[0])
-        cv = None
-        if self.cv is not None:
-            if isinstance(self.cv, Integral):
-                n_groups = 0 if groups is None else np.unique(groups).size
-                # fewer sequences than folds: as many folds as sequences, or time blocks
-                cv = GroupKFold(min(self.cv, n_groups)) if n_groups >= 2 else KFold(self.cv)
-            else:
-                cv = check_cv(self.cv)
+        cv = None if self.cv is None else sequence_cv(self.cv, groups)
         self.estimators_ = []
         current = None
         for layer in range(self.n_layers):
@@ -135,7 +127,7 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
             est = clone(base).fit(Xi, y)
             self.estimators_.append(est)
             if layer + 1 < self.n_layers:
-                step = est.predict(Xi) if cv is None else self._out_of_fold(base, Xi, y, groups, cv)
+                step = est.predict(Xi) if cv is None else out_of_fold_predict(base, Xi, y, groups, cv)
                 current = self._shrink(current, step)
         return self
 
@@ -144,17 +136,6 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
         if current is None or self.learning_rate == 1.0:
             return step
         return current + self.learning_rate * (step - current)
-
-    @staticmethod
-    def _out_of_fold(base, X, y, groups, cv):
-        # A plain loop rather than cross_val_predict: it must work the same with
-        # metadata routing on or off, and groups here are ours, not routed.
-        out = np.full(y.shape, np.nan)
-        for train, test in cv.split(X, y, groups):
-            out[test] = clone(base).fit(X[train], y[train]).predict(X[test])
-        if np.isnan(out).any():
-            raise ValueError("cv must be a partition: every row needs an out-of-fold prediction.")
-        return out
 
     def _validated(self, X):
         check_fitted(self)
@@ -214,10 +195,3 @@ class CascadeRegressor(RegressorMixin, BaseEstimator):
         if current is not None and self.learning_rate != 1.0:
             values = current[:, None, :] + self.learning_rate * (values - current[:, None, :])
         return Candidates(values, scale)
-
-    def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.target_tags.multi_output = True
-        tags.target_tags.single_output = False
-        tags.target_tags.required = True
-        return tags

@@ -15,10 +15,21 @@ import copy
 import numpy as np
 from sklearn.tree._tree import Tree
 
-__all__ = ["compact_forest"]
+__all__ = ["compact_forest", "supports_compaction"]
 
 # Criteria whose node value is the weighted mean of the node's targets.
 _MEAN_CRITERIA = {"squared_error", "friedman_mse", "poisson"}
+# What this module reads of scikit-learn's private Tree state (Tree.__getstate__
+# and __setstate__); any other layout is pickled in full.
+_STATE_KEYS = {"max_depth", "node_count", "nodes", "values"}
+_NODE_FIELDS = {"left_child", "right_child", "weighted_n_node_samples"}
+
+
+def supports_compaction(tree):
+    """Whether ``tree``'s private state has the layout this module rebuilds."""
+    state = tree.__getstate__()
+    fields = getattr(getattr(state.get("nodes"), "dtype", None), "names", None) or ()
+    return _STATE_KEYS <= set(state) and _NODE_FIELDS <= set(fields)
 
 
 def _rebuild_tree(args, max_depth, node_count, nodes, leaf_values):
@@ -54,9 +65,13 @@ class _LeafOnlyTree:
 def compact_forest(forest):
     """A shallow copy of a fitted forest whose trees pickle without internal values.
 
-    Returns the forest itself when its criterion is not mean-valued.
+    Returns the forest itself when its criterion is not mean-valued, or when
+    scikit-learn's Tree state is not the layout this module knows (a full
+    pickle is always safe; ``tests/test_compact.py`` fails when that happens).
     """
     if getattr(forest, "criterion", None) not in _MEAN_CRITERIA or not hasattr(forest, "estimators_"):
+        return forest
+    if not supports_compaction(forest.estimators_[0].tree_):
         return forest
     light = copy.copy(forest)
     light.estimators_ = []

@@ -25,24 +25,51 @@ non-negative the energy is convex and one start from the minimiser of its
 quadratic part suffices. Otherwise the minimisers of the quadratic parts
 around the mean and around every candidate are scored, the best 8 are
 iterated (starts that meet within a quarter bandwidth merge) and the lowest
-converged energy wins (``starts="all"`` iterates every one). One-dimensional outputs (tags) use an exact dense search over the
-candidates' hull followed by refinement.
+converged energy wins (``starts="all"`` iterates every one). One-dimensional
+outputs (tags) use an exact dense search over the candidates' hull followed by
+refinement.
 
 Distances use the Gram expansion on candidates centred per frame (accurate to
 ~1e-14 m^2 for world coordinates) and one matrix product per frame, so a frame
 gets the same bits whether it is minimised alone (streaming) or with many.
+
+Two implementations, one choice: this module is the numpy reference and
+:mod:`skpose._fastpath` its compiled (numba) twin. :func:`minimize_frames`
+picks the twin when numba is available (``backend="auto"``), for every frame
+alike, so a stream and a batch take the same path. The constants below are
+the single source of both.
+
+Adding a term to the energy
+---------------------------
+1. Here: its value in ``_Frames._terms`` and its quadratic majoriser in
+   ``_Frames.step`` (the MM update must stay a weighted mean, so that each step
+   never increases E), its weight in ``_Frames.starts`` and in the convexity
+   certificate ``_Frames.convex`` (a convex quadratic term only adds to ``b``).
+2. The compiled twin in :mod:`skpose._fastpath` (``energy``, ``step`` and the
+   starts in ``minimize``), with the same arguments.
+3. ``sequence_energy`` and ``smooth_offline`` when the term couples frames.
+4. The model: what the term needs from the past is the causal state of
+   :class:`~skpose.TemporalSmoother` (``_start``/``_next``), see :mod:`skpose._causal`.
+5. Tests: a brute-force minimum in ``tests/test_energy.py`` and the parity of
+   the twins in ``tests/test_fastpath.py``.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from . import _fastpath
 from ._reduce import row_sum
 
 # Starts kept for a non-convex frame: the mean's and the 7 best candidates'.
-_N_KEEP = 8
+N_KEEP = 8
 # Starts closer than this many bandwidths to a better start are merged into it.
-_MERGE = 0.25
+MERGE_RADIUS = 0.25
+# One-dimensional dense search: grid step in bandwidths, grid size cap, seeds refined.
+GRID_STEP = 0.25
+GRID_CAP = 4097
+N_SEEDS_1D = 3
+BACKENDS = ("auto", "numpy", "compiled")
 
 __all__ = [
     "mean_over_candidates",
@@ -153,7 +180,7 @@ def _iterate(frames, Y, tol, max_iter, merge=False):
     below ``tol * sigma``; stopped starts are frozen and a frame leaves the
     batch when all its starts stopped, so each result depends on its frame only.
 
-    With ``merge``, a start that comes within ``_MERGE * sigma`` of a start of
+    With ``merge``, a start that comes within ``MERGE_RADIUS * sigma`` of a start of
     lower energy stops: modes of a Gaussian mixture closer than a fraction of
     the bandwidth are one mode (as in mean-shift clustering).
     """
@@ -181,7 +208,7 @@ def _iterate(frames, Y, tol, max_iter, merge=False):
         Y[rows] = np.where(moving[..., None], x3, x0)
         still = moving & (np.max(np.abs(x3 - x0), axis=-1) > thresh[rows])
         if merge and Y.shape[1] > 1:
-            still &= ~_merged(Y[rows], np.where(moving, es, np.inf), _MERGE * thresh[rows] / tol)
+            still &= ~_merged(Y[rows], np.where(moving, es, np.inf), MERGE_RADIUS * thresh[rows] / tol)
         live[rows] = still
         keep = np.any(live[rows], axis=1)
         if not np.all(keep):
@@ -217,19 +244,19 @@ def _minimize_1d(frames, tol, max_iter):
     # Basins of a Gaussian mixture are at least ~sigma wide: a grid of sigma / 4
     # lands in every one; the cap keeps tiny bandwidths tractable. Each frame keeps
     # its own grid (padding scored +inf), independent of the rest of the batch.
-    n_grid = np.minimum(np.ceil((hi - lo) / (0.25 * sigma)).astype(int) + 1, 4097)
+    n_grid = np.minimum(np.ceil((hi - lo) / (GRID_STEP * sigma)).astype(int) + 1, GRID_CAP)
     j = np.arange(int(n_grid.max()))[None, :]
     step = (hi - lo) / np.maximum(n_grid - 1, 1)
     grid = (lo[:, None] + np.minimum(j, (n_grid - 1)[:, None]) * step[:, None])[:, :, None]
     e = frames.energy(grid)
     e[j >= n_grid[:, None]] = np.inf
-    # the three best grid points seed refinements; the best refined energy wins
-    seeds = np.argsort(e, axis=1, kind="stable")[:, : min(3, j.shape[1])]
+    # the best grid points seed refinements; the best refined energy wins
+    seeds = np.argsort(e, axis=1, kind="stable")[:, : min(N_SEEDS_1D, j.shape[1])]
     Y0 = np.take_along_axis(grid, seeds[:, :, None], axis=1)
     return _best(frames, _iterate(frames, Y0, tol, max_iter))
 
 
-def minimize_frames(C, inv_s2, prior, alpha, bounds=None, tol=1e-6, max_iter=200, starts="auto"):
+def minimize_frames(C, inv_s2, prior, alpha, bounds=None, tol=1e-6, max_iter=200, starts="auto", backend="auto"):
     """argmin of Eq. 14/18 for a batch of independent frames.
 
     Parameters
@@ -251,11 +278,20 @@ def minimize_frames(C, inv_s2, prior, alpha, bounds=None, tol=1e-6, max_iter=200
         the mean's start and the 7 candidates' starts of lowest energy, merging
         starts that meet; ``"all"`` iterates from every candidate without
         merging (the reference).
+    backend : {"auto", "numpy", "compiled"}, default="auto"
+        ``"auto"`` is the compiled twin when numba is available, else numpy.
 
     Returns
     -------
     y : ndarray of shape (n, d)
     """
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}.")
+    if backend == "compiled" or (backend == "auto" and _fastpath.energy_available()):
+        return _fastpath.minimize_frames(
+            C, inv_s2, prior, alpha, bounds, tol, max_iter, starts=starts, keep=N_KEEP,
+            merge=MERGE_RADIUS, grid_step=GRID_STEP, grid_cap=GRID_CAP, n_seeds=N_SEEDS_1D,
+        )
     frames = _Frames(C, inv_s2, prior, alpha, bounds=bounds)
     n, K, d = C.shape
     if d == 1:
@@ -263,7 +299,7 @@ def minimize_frames(C, inv_s2, prior, alpha, bounds=None, tol=1e-6, max_iter=200
     S0 = frames.starts()
     out = np.empty((n, d))
     single = frames.convex() if starts == "auto" else np.zeros(n, bool)
-    keep = K + 1 if starts == "all" else min(K + 1, _N_KEEP)
+    keep = K + 1 if starts == "all" else min(K + 1, N_KEEP)
     for mask, S in ((single, 1), (~single, K + 1)):
         idx = np.flatnonzero(mask)
         if idx.size == 0:

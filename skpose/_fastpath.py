@@ -141,7 +141,7 @@ def _build_energy(numba):
         return e
 
     @njit
-    def iterate(Y, C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, tol, max_iter, merge):
+    def iterate(Y, C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, tol, max_iter, merge, radius):
         """SQUAREM-accelerated MM from every row of Y (starts), in place."""
         S, d = Y.shape
         sigma = 1.0 / np.sqrt(inv_s2)
@@ -189,7 +189,7 @@ def _build_energy(numba):
             if not any_live:
                 break
             if merge and S > 1:
-                radius2 = (0.25 * sigma) ** 2
+                radius2 = (radius * sigma) ** 2
                 for s in range(S):
                     if not live[s]:
                         continue
@@ -209,7 +209,7 @@ def _build_energy(numba):
 
     @njit
     def minimize(C_all, inv_all, prior_all, has_prior, alpha, lo_all, hi_all, has_bounds, tol, max_iter,
-                 every, keep, out):
+                 every, keep, radius, grid_step, grid_cap, n_seeds, out):
         n, K, d = C_all.shape
         for i in range(n):
             C = np.empty((K, d))
@@ -233,7 +233,8 @@ def _build_energy(numba):
                 lo[j] = lo_all[j] - centre[j] if has_bounds else 0.0
                 hi[j] = hi_all[j] - centre[j] if has_bounds else 0.0
             if d == 1:
-                out[i, 0] = _min_1d(C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, tol, max_iter) + centre[0]
+                out[i, 0] = _min_1d(C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, tol, max_iter,
+                                    grid_step, grid_cap, n_seeds) + centre[0]
                 continue
             # starts: minimisers of the quadratic parts around the mean (0) and each candidate
             starts = np.empty((K + 1, d))
@@ -272,7 +273,7 @@ def _build_energy(numba):
                 for s in range(1, m):
                     Y[s] = starts[order[s - 1] + 1]
             iterate(Y, C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, tol, max_iter,
-                    not every and Y.shape[0] > 1)
+                    not every and Y.shape[0] > 1, radius)
             best = 0
             e_best = np.inf
             for s in range(Y.shape[0]):
@@ -284,7 +285,8 @@ def _build_energy(numba):
                 out[i, j] = Y[best, j] + centre[j]
 
     @njit
-    def _min_1d(C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, tol, max_iter):
+    def _min_1d(C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, tol, max_iter, grid_step, grid_cap,
+                n_seeds):
         K = C.shape[0]
         low = C[0, 0]
         high = C[0, 0]
@@ -298,7 +300,7 @@ def _build_energy(numba):
             low = min(max(low, lo[0]), hi[0])
             high = min(max(high, lo[0]), hi[0])
         sigma = 1.0 / np.sqrt(inv_s2)
-        n_grid = min(int(np.ceil((high - low) / (0.25 * sigma))) + 1, 4097)
+        n_grid = min(int(np.ceil((high - low) / (grid_step * sigma))) + 1, grid_cap)
         stepw = (high - low) / max(n_grid - 1, 1)
         grid = np.empty(n_grid)
         e = np.empty(n_grid)
@@ -308,11 +310,11 @@ def _build_energy(numba):
             y[0] = grid[g]
             e[g] = energy(y, C, inv_s2, alpha, b, prior, has_prior)
         order = np.argsort(e, kind="mergesort")
-        m = min(3, n_grid)
+        m = min(n_seeds, n_grid)
         Y = np.empty((m, 1))
         for s in range(m):
             Y[s, 0] = grid[order[s]]
-        iterate(Y, C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, tol, max_iter, False)
+        iterate(Y, C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, tol, max_iter, False, 0.0)
         best = 0
         e_best = np.inf
         for s in range(m):
@@ -340,8 +342,13 @@ def energy_available():
     return True
 
 
-def minimize_frames(C, inv_s2, prior, alpha, bounds, tol, max_iter, starts="auto", keep=8):
-    """Compiled twin of :func:`skpose._energy.minimize_frames` (same algorithm, per frame)."""
+def minimize_frames(C, inv_s2, prior, alpha, bounds, tol, max_iter, *, starts, keep, merge, grid_step, grid_cap,
+                    n_seeds):
+    """Compiled twin of :func:`skpose._energy.minimize_frames` (same algorithm, per frame).
+
+    The search constants (``keep`` ... ``n_seeds``) come from :mod:`skpose._energy`,
+    their one source; call that module's ``minimize_frames`` rather than this.
+    """
     if not energy_available():
         raise RuntimeError("the compiled minimiser needs numba: pip install 'skpose[fast]'")
     n, K, d = C.shape
@@ -353,6 +360,7 @@ def minimize_frames(C, inv_s2, prior, alpha, bounds, tol, max_iter, starts="auto
     _ENERGY(
         np.ascontiguousarray(C), np.ascontiguousarray(inv_s2, dtype=np.float64),
         np.ascontiguousarray(prior) if has_prior else np.zeros((n, d)), has_prior, float(alpha),
-        lo, hi, has_bounds, float(tol), int(max_iter), starts == "all", int(keep), out,
+        lo, hi, has_bounds, float(tol), int(max_iter), starts == "all", int(keep), float(merge),
+        float(grid_step), int(grid_cap), int(n_seeds), out,
     )
     return out

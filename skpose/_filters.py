@@ -14,8 +14,10 @@ from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.utils._param_validation import HasMethods, Interval
 
 from ._causal import SequenceModelMixin
+from ._docs import fill_doc
+from ._params import SKELETON
 from ._reduce import row_sum
-from ._skeleton import Skeleton, get_skeleton
+from ._skeleton import get_skeleton
 from ._validation import split_skeleton_rows, validate_skeleton_data
 
 __all__ = ["OneEuroFilter", "HoltFilter"]
@@ -24,9 +26,9 @@ __all__ = ["OneEuroFilter", "HoltFilter"]
 class _JointFilter(SequenceModelMixin, RegressorMixin, BaseEstimator):
     """Fit/prepare shared by the joint filters; subclasses define _start/_next."""
 
-    _common_constraints = {
+    _parameter_constraints = {
         "estimator": [HasMethods(["fit", "predict"]), None],
-        "skeleton": [str, Skeleton],
+        "skeleton": SKELETON,
     }
 
     def fit(self, X, y=None, groups=None):
@@ -83,6 +85,7 @@ def _flat(positions):
     return positions.reshape(positions.shape[0], -1)
 
 
+@fill_doc
 class OneEuroFilter(_JointFilter):
     """The One Euro filter (Casiez, Roussel & Vogel, CHI 2012) on every coordinate.
 
@@ -102,7 +105,7 @@ class OneEuroFilter(_JointFilter):
         Frames per second of the input.
     estimator : estimator, default=None
         When given, filter its predictions instead of the raw skeleton.
-    skeleton : str or Skeleton, default="kinect20"
+    %(skeleton)s
 
     Attributes
     ----------
@@ -120,7 +123,7 @@ class OneEuroFilter(_JointFilter):
     """
 
     _parameter_constraints = {
-        **_JointFilter._common_constraints,
+        **_JointFilter._parameter_constraints,
         "min_cutoff": [Interval(Real, 0, None, closed="neither")],
         "beta": [Interval(Real, 0, None, closed="left")],
         "d_cutoff": [Interval(Real, 0, None, closed="neither")],
@@ -155,6 +158,7 @@ class OneEuroFilter(_JointFilter):
         return _flat(x_hat), (x_hat, dx)
 
 
+@fill_doc
 class HoltFilter(_JointFilter):
     """The Kinect SDK v1 joint filter: Holt double exponential smoothing.
 
@@ -177,7 +181,7 @@ class HoltFilter(_JointFilter):
         Metres.
     estimator : estimator, default=None
         When given, filter its predictions instead of the raw skeleton.
-    skeleton : str or Skeleton, default="kinect20"
+    %(skeleton)s
 
     Attributes
     ----------
@@ -195,7 +199,7 @@ class HoltFilter(_JointFilter):
     """
 
     _parameter_constraints = {
-        **_JointFilter._common_constraints,
+        **_JointFilter._parameter_constraints,
         "smoothing": [Interval(Real, 0, 1, closed="left")],
         "correction": [Interval(Real, 0, 1, closed="both")],
         "prediction": [Interval(Real, 0, None, closed="left")],

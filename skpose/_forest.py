@@ -3,16 +3,15 @@
 from __future__ import annotations
 
 from sklearn.ensemble import RandomForestRegressor
-from sklearn.utils._param_validation import StrOptions
 
 from ._compact import compact_forest
+from ._docs import fill_doc
 from ._leaves import LeafTable
 from ._normalizer import SkeletonNormalizer
 from ._offset import _BaseOffsetRegressor
-from ._skeleton import Skeleton
-from ._targets import TARGETS
+from ._targets import TARGET_CONSTRAINT
 
-__all__ = ["OffsetForestRegressor"]
+__all__ = ["OffsetForestRegressor", "default_estimator"]
 
 _FOREST_PARAMS = (
     "n_estimators",
@@ -28,6 +27,7 @@ _FOREST_PARAMS = (
 )
 
 
+@fill_doc
 class OffsetForestRegressor(_BaseOffsetRegressor):
     """Random forest regression of normalised joint offsets, RFR (Shen et al. 2012).
 
@@ -62,7 +62,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
     target : {"offset", "absolute", "exemplar"}, default="offset"
         ``"absolute"`` gives the paper's RFRA baseline (hip-centred GT over
         :math:`\\lambda(GT)`); see :class:`OffsetRegressor`.
-    skeleton : str or Skeleton, default="kinect20"
+    %(skeleton)s
     n_jobs : int, default=None
         Parallel jobs for fitting the trees.
     random_state : int, RandomState instance or None, default=None
@@ -98,10 +98,10 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
     """
 
     _parameter_constraints = {
+        **_BaseOffsetRegressor._parameter_constraints,
         **{k: RandomForestRegressor._parameter_constraints[k] for k in _FOREST_PARAMS},
         "include_confidence": ["boolean"],
-        "target": [StrOptions(set(TARGETS))],
-        "skeleton": [str, Skeleton],
+        "target": TARGET_CONSTRAINT,
     }
 
     def __init__(
@@ -166,3 +166,11 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         super().__setstate__(state)
         if "forest_" in state:
             self.leaf_table_ = LeafTable(self.forest_)
+
+
+def default_estimator(estimator):
+    """``estimator``, or the paper's RFR (``OffsetForestRegressor()``) when it is None.
+
+    The default of every meta-estimator that wraps an offset model.
+    """
+    return OffsetForestRegressor() if estimator is None else estimator

@@ -63,6 +63,7 @@ def impute_missing_joints(X, skeleton, n_position_blocks=1):
     X : ndarray of shape (n, n_columns)
         Validated float rows (NaN allowed, inf not).
     skeleton : str or Skeleton
+        The joint layout (resolved by :func:`~skpose.get_skeleton`).
     n_position_blocks : int, default=1
         How many leading skeletons (``3 J`` columns each, the first followed by
         ``J`` confidences when present) the row holds; reference skeletons are

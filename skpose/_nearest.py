@@ -8,13 +8,14 @@ from sklearn.neighbors import KNeighborsRegressor
 from sklearn.pipeline import make_pipeline
 from sklearn.utils._param_validation import Interval
 
+from ._docs import fill_doc
 from ._normalizer import SkeletonNormalizer
 from ._offset import _BaseOffsetRegressor
-from ._skeleton import Skeleton
 
 __all__ = ["NearestExemplarRegressor"]
 
 
+@fill_doc
 class NearestExemplarRegressor(_BaseOffsetRegressor):
     """Nearest training exemplar in H(ST) space, rescaled to the query (K-SYS).
 
@@ -30,7 +31,7 @@ class NearestExemplarRegressor(_BaseOffsetRegressor):
     metric : str, default="euclidean"
         Any metric of :class:`~sklearn.neighbors.KNeighborsRegressor`.
     include_confidence : bool, default=True
-    skeleton : str or Skeleton, default="kinect20"
+    %(skeleton)s
     n_jobs : int, default=None
 
     Attributes
@@ -50,10 +51,10 @@ class NearestExemplarRegressor(_BaseOffsetRegressor):
     """
 
     _parameter_constraints = {
+        **_BaseOffsetRegressor._parameter_constraints,
         "n_neighbors": [Interval(Integral, 1, None, closed="left")],
         "metric": [str],
         "include_confidence": ["boolean"],
-        "skeleton": [str, Skeleton],
         "n_jobs": [Integral, None],
     }
 

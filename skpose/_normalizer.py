@@ -6,27 +6,47 @@ import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.utils.validation import check_is_fitted
 
+from ._docs import fill_doc
+from ._params import SKELETON, validate_args
 from ._reduce import row_sum
-from ._skeleton import Skeleton, get_skeleton
-from ._validation import split_skeleton_rows, validate_skeleton_data
+from ._skeleton import get_skeleton
+from ._validation import check_positions, split_skeleton_rows, validate_skeleton_data
 
 __all__ = ["SkeletonNormalizer", "bone_directions"]
 
 
-def bone_directions(positions, skeleton):
-    """Unit vectors ``r_j = (x_j - x_{j_o}) / ||x_j - x_{j_o}||`` for every non-root joint.
+@fill_doc
+@validate_args({"positions": ["array-like"], "skeleton": SKELETON})
+def bone_directions(positions, skeleton="kinect20"):
+    """Unit vectors ``r_j = (x_j - x_{j_o}) / ||x_j - x_{j_o}||`` for every non-root joint (Sec. 3.2).
 
     Parameters
     ----------
-    positions : ndarray of shape (n, J, 3)
-    skeleton : str or Skeleton
+    positions : array-like of shape (n, J, 3)
+        Joint positions.
+    %(skeleton)s
 
     Returns
     -------
     directions : ndarray of shape (n, J - 1, 3)
         A zero-length bone gives the zero vector, never NaN.
+
+    Examples
+    --------
+    >>> from skpose import KINECT20, bone_directions
+    >>> r = bone_directions(KINECT20.template[None])
+    >>> r.shape
+    (1, 19, 3)
+    >>> r[0, KINECT20.index("Spine") - 1].tolist()      # straight up from the hip centre
+    [0.0, 1.0, 0.0]
     """
     sk = get_skeleton(skeleton)
+    positions = check_positions(positions, sk, name="positions")
+    return _directions(positions, sk)
+
+
+def _directions(positions, sk):
+    """:func:`bone_directions` on a validated (n, J, 3) array (the per-frame path)."""
     bones = sk.bones
     vec = positions[:, bones] - positions[:, sk.parent_index[bones]]
     norm = np.sqrt(row_sum(vec * vec))[..., None]
@@ -35,6 +55,7 @@ def bone_directions(positions, skeleton):
     return np.divide(vec, norm, out=np.zeros_like(vec), where=norm > tiny)
 
 
+@fill_doc
 class SkeletonNormalizer(TransformerMixin, BaseEstimator):
     """Normalised skeleton coordinates H(ST) (Shen et al. 2012, Sec. 3.2).
 
@@ -47,8 +68,7 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
 
     Parameters
     ----------
-    skeleton : str or Skeleton, default="kinect20"
-        The skeleton layout of the input rows.
+    %(skeleton)s
     include_confidence : bool, default=True
         Append the confidences of the first skeleton (ones for a 60-column
         input, which means "all joints tracked").
@@ -83,7 +103,7 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
     """
 
     _parameter_constraints = {
-        "skeleton": [str, Skeleton],
+        "skeleton": SKELETON,
         "include_confidence": ["boolean"],
     }
 
@@ -135,7 +155,7 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
 
     def _features(self, rows):
         n = rows.positions.shape[0]
-        blocks = [bone_directions(p, self.skeleton_).reshape(n, -1) for p in (rows.positions, *rows.references)]
+        blocks = [_directions(p, self.skeleton_).reshape(n, -1) for p in (rows.positions, *rows.references)]
         if self.include_confidence:
             blocks.append(np.asarray(rows.confidences, dtype=np.float64))
         return np.hstack(blocks)

@@ -12,14 +12,22 @@ import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.ensemble import RandomForestRegressor
 from sklearn.pipeline import make_pipeline
-from sklearn.utils._param_validation import HasMethods, StrOptions
+from sklearn.utils._param_validation import HasMethods
 
 from ._candidates import Candidates, candidate_source
 from ._density import log_kernel_density
+from ._docs import fill_doc
 from ._normalizer import SkeletonNormalizer
-from ._scale import scale_from_positions
-from ._skeleton import Skeleton, get_skeleton
-from ._targets import TARGETS, check_positive_scale, decode_target, encode_target
+from ._params import SKELETON
+from ._scale import scale_from_positions, world_unit
+from ._skeleton import get_skeleton
+from ._targets import (
+    TARGET_CONSTRAINT,
+    SkeletonTargetTagsMixin,
+    check_positive_scale,
+    decode_target,
+    encode_target,
+)
 from ._validation import check_fitted, split_skeleton_rows, validate_skeleton_data
 
 __all__ = ["OffsetRegressor"]
@@ -43,11 +51,14 @@ class _SkeletonInput:
         return self.X.shape[0]
 
 
-class _BaseOffsetRegressor(RegressorMixin, BaseEstimator):
+class _BaseOffsetRegressor(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
     """Shared fit/predict/candidates of the estimators that regress skeleton targets.
 
-    Subclasses provide the target kind and how the normalised target is regressed.
+    Subclasses provide the target kind and how the normalised target is regressed,
+    and extend :attr:`_parameter_constraints`.
     """
+
+    _parameter_constraints = {"skeleton": SKELETON}
 
     def _target_kind(self):
         return self.target
@@ -176,16 +187,10 @@ class _BaseOffsetRegressor(RegressorMixin, BaseEstimator):
                 f"y_candidate has shape {q.shape}; expected ({values.shape[0]}, [Q,] {values.shape[-1]})."
             )
         # A degenerate input skeleton has zero scale: give it unit bandwidth, not 0.
-        return log_kernel_density(q, values, np.where(scale > 0, scale, 1.0) * float(bandwidth))
-
-    def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.target_tags.multi_output = True
-        tags.target_tags.single_output = False
-        tags.target_tags.required = True
-        return tags
+        return log_kernel_density(q, values, world_unit(scale) * float(bandwidth))
 
 
+@fill_doc
 class OffsetRegressor(_BaseOffsetRegressor):
     """Regress skeleton offsets with any scikit-learn regressor (Eq. 3 and 6).
 
@@ -206,7 +211,7 @@ class OffsetRegressor(_BaseOffsetRegressor):
         rescaled by :math:`\\lambda(ST)` and moved to the ST hip centre.
         ``"exemplar"`` divides the hip-centred GT by :math:`\\lambda(ST)` instead
         (the K-SYS scaling).
-    skeleton : str or Skeleton, default="kinect20"
+    %(skeleton)s
 
     Attributes
     ----------
@@ -232,9 +237,9 @@ class OffsetRegressor(_BaseOffsetRegressor):
     """
 
     _parameter_constraints = {
+        **_BaseOffsetRegressor._parameter_constraints,
         "regressor": [HasMethods(["fit", "predict"]), None],
-        "target": [StrOptions(set(TARGETS))],
-        "skeleton": [str, Skeleton],
+        "target": TARGET_CONSTRAINT,
     }
 
     def __init__(self, regressor=None, *, target="offset", skeleton="kinect20"):

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import numpy as np
+from sklearn.utils._param_validation import StrOptions
 
+from ._docs import fill_doc
+from ._params import SKELETON, validate_args
 from ._reduce import row_mean, row_sum
 from ._skeleton import get_skeleton
 from ._validation import check_positions
 
-__all__ = ["skeleton_scale", "scale_from_positions"]
+__all__ = ["skeleton_scale", "scale_from_positions", "world_unit"]
 
 
 def scale_from_positions(positions, skeleton, method="paper"):
@@ -33,6 +36,17 @@ def scale_from_positions(positions, skeleton, method="paper"):
     return np.where(fallback, mean[:, 0], robust)
 
 
+def world_unit(scale):
+    """Per-frame factor from normalised (template) to world units: lambda(ST), or 1 where it is 0.
+
+    A degenerate skeleton (its stable joints coincide) has zero scale; a
+    bandwidth or offset in template units then keeps its size in metres.
+    """
+    return np.where(scale > 0, scale, 1.0)
+
+
+@fill_doc
+@validate_args({"X": ["array-like"], "skeleton": SKELETON, "method": [StrOptions({"paper", "median"})]})
 def skeleton_scale(X, skeleton="kinect20", method="paper"):
     """Robust scale :math:`\\lambda(ST)` of each skeleton relative to the template.
 
@@ -52,7 +66,7 @@ def skeleton_scale(X, skeleton="kinect20", method="paper"):
     ----------
     X : array-like of shape (n_frames, 60), (n_frames, 80) or (n_frames, 20, 3)
         Skeleton rows (confidences, if present, are ignored) or joint arrays.
-    skeleton : str or Skeleton, default="kinect20"
+    %(skeleton)s
     method : {"paper", "median"}, default="paper"
         ``"paper"`` is Eq. 1-2 exactly; ``"median"`` the median of the ratios.
 

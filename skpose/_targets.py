@@ -17,12 +17,27 @@ the same way as their mean.
 from __future__ import annotations
 
 import numpy as np
+from sklearn.utils._param_validation import StrOptions
 
 from ._scale import scale_from_positions
 
-__all__ = ["TARGETS", "check_positive_scale", "encode_target", "decode_target"]
+__all__ = ["TARGETS", "TARGET_CONSTRAINT", "SkeletonTargetTagsMixin", "check_positive_scale", "encode_target",
+           "decode_target"]
 
 TARGETS = ("offset", "absolute", "exemplar")
+#: The rule of every estimator's ``target`` parameter.
+TARGET_CONSTRAINT = [StrOptions(set(TARGETS))]
+
+
+class SkeletonTargetTagsMixin:
+    """Tags of estimators whose target is a whole skeleton (``(n, 3 J)``, required)."""
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.multi_output = True
+        tags.target_tags.single_output = False
+        tags.target_tags.required = True
+        return tags
 
 
 def _centred(positions, root):

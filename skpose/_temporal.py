@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import inspect
 from numbers import Integral, Real
 
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
-from sklearn.model_selection import GroupKFold, KFold
+from sklearn.frozen import FrozenEstimator
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.metadata_routing import (
     MetadataRouter,
@@ -15,20 +14,17 @@ from sklearn.utils.metadata_routing import (
     _routing_enabled,
     process_routing,
 )
-from sklearn.utils.validation import validate_data
+from sklearn.utils.validation import has_fit_parameter, validate_data
 
-from . import _fastpath
 from ._candidates import candidate_source
 from ._causal import SequenceModelMixin, run_causal
 from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smooth_offline
+from ._folds import out_of_fold_predict, sequence_cv
+from ._forest import default_estimator
+from ._scale import world_unit
 from ._validation import check_groups, sequence_indices
 
 __all__ = ["TemporalSmoother"]
-
-
-def _world_unit(scale):
-    """Per-frame factor from normalised to world units; 1 for a degenerate (zero-scale) skeleton."""
-    return np.where(scale > 0, scale, 1.0)
 
 
 class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
@@ -137,11 +133,7 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         self.max_iter = max_iter
 
     def _base(self):
-        if self.estimator is not None:
-            return self.estimator
-        from ._forest import OffsetForestRegressor
-
-        return OffsetForestRegressor()
+        return default_estimator(self.estimator)
 
     def _bounds(self):
         if self.bounds is None:
@@ -184,7 +176,7 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
             params = routed.estimator.fit
         else:
             params = dict(fit_params)
-            if groups is not None and "groups" in inspect.signature(self.estimator_.fit).parameters:
+            if groups is not None and has_fit_parameter(self.estimator_, "groups"):
                 params["groups"] = groups
         self.estimator_.fit(X, y, **params)
         self._single_output = y.ndim == 1
@@ -223,28 +215,16 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         gain = K[np.argmin(v2 * (1 - K) ** 2 / K**2 + r * K / (2 - K))]
         sigma2 = alpha * (1.0 - gain) / ((1.0 - alpha) * gain)
         _, scale = self._candidates(X)
-        unit = float(np.median(_world_unit(scale)))
+        unit = float(np.median(world_unit(scale)))
         return float(max(np.sqrt(sigma2), 1e-3) / unit)
 
     def _residual_variance(self, X, y, groups, params):
         Y = y.reshape(y.shape[0], -1)
         base = self._base()
-        if type(base).__name__ == "FrozenEstimator":
+        if isinstance(base, FrozenEstimator):
             pred = self.estimator_.predict(X)
-        else:
-            ids = np.unique(groups)
-            if ids.size >= 2:
-                folds = GroupKFold(2).split(X, y, groups)
-            else:  # one sequence: its two halves in time
-                folds = KFold(2).split(X)
-            pred = np.empty_like(Y)
-            for train, test in folds:
-                fold_params = {
-                    k: (np.asarray(v)[train] if np.ndim(v) and len(v) == X.shape[0] else v)
-                    for k, v in params.items()
-                }
-                model = clone(base).fit(X[train], y[train], **fold_params)
-                pred[test] = np.asarray(model.predict(X[test])).reshape(len(test), -1)
+        else:  # two folds by sequence; one sequence: its two halves in time
+            pred = out_of_fold_predict(base, X, y, groups, sequence_cv(2, groups), params)
         return float(np.mean(np.sum((np.asarray(pred).reshape(Y.shape) - Y) ** 2, axis=1)))
 
     # -------------------------------------------------------------- helpers
@@ -256,7 +236,7 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         return values, np.ascontiguousarray(scale, dtype=np.float64)
 
     def _inv_s2(self, scale):
-        sigma = self.bandwidth_ * _world_unit(scale)
+        sigma = self.bandwidth_ * world_unit(scale)
         return 1.0 / sigma**2
 
     def _first(self, C):
@@ -275,10 +255,7 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
 
     def _next(self, inputs, state):
         C, inv_s2 = inputs
-        # The compiled twin when numba is installed, for every frame alike, so a
-        # stream and a batch take the same path (the numpy code is the reference).
-        solve = _fastpath.minimize_frames if _fastpath.energy_available() else minimize_frames
-        y = solve(C, inv_s2, state[0], float(self.alpha), self._bounds(), float(self.tol), int(self.max_iter))
+        y = minimize_frames(C, inv_s2, state[0], float(self.alpha), self._bounds(), float(self.tol), int(self.max_iter))
         return y, (y,)
 
     def _run(self, inputs, groups):

@@ -12,6 +12,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ._docs import fill_doc
+from ._params import SKELETON, validate_args
 from ._skeleton import get_skeleton
 
 __all__ = [
@@ -75,6 +77,7 @@ def split_skeleton_rows(X, skeleton, *, allow_references=False, check_confidence
     X : ndarray of shape (n_samples, n_columns)
         Already validated numeric array.
     skeleton : str or Skeleton
+        The joint layout (resolved by :func:`~skpose.get_skeleton`).
     allow_references : bool, default=False
         Accept reference skeletons appended after the first skeleton.
     check_confidence : bool, default=True
@@ -136,6 +139,8 @@ def check_positions(positions, skeleton, *, name="positions"):
     return arr[:, : sk.n_position_columns].reshape(arr.shape[0], sk.n_joints, 3)
 
 
+@fill_doc
+@validate_args({"X": ["array-like"], "skeleton": SKELETON})
 def unflatten_skeleton(X, skeleton="kinect20"):
     """Turn flat skeleton rows into ``(positions, confidences)`` arrays.
 
@@ -143,7 +148,7 @@ def unflatten_skeleton(X, skeleton="kinect20"):
     ----------
     X : array-like of shape (n_frames, 60) or (n_frames, 80)
         Flat rows (see :doc:`/data-format`).
-    skeleton : str or Skeleton, default="kinect20"
+    %(skeleton)s
 
     Returns
     -------
@@ -169,6 +174,7 @@ def unflatten_skeleton(X, skeleton="kinect20"):
     return rows.positions.copy(), np.array(rows.confidences, dtype=np.float64)
 
 
+@validate_args({"positions": ["array-like"], "confidences": ["array-like", None]})
 def flatten_skeleton(positions, confidences=None):
     """Turn ``(n, J, 3)`` positions (and ``(n, J)`` confidences) into flat rows.
 

@@ -9,6 +9,8 @@ from __future__ import annotations
 import numpy as np
 from sklearn.metrics import make_scorer
 
+from ._docs import fill_doc
+from ._params import SKELETON, validate_args
 from ._skeleton import get_skeleton
 from ._validation import check_groups, check_positions, sequence_indices
 
@@ -23,6 +25,9 @@ __all__ = [
     "mpjpe_scorer",
     "tag_rms_scorer",
 ]
+
+_PAIR_RULES = {"y_true": ["array-like"], "y_pred": ["array-like"], "skeleton": SKELETON}
+_WEIGHTED_RULES = {**_PAIR_RULES, "sample_weight": ["array-like", None]}
 
 
 def _pair(y_true, y_pred, skeleton):
@@ -46,13 +51,15 @@ def _weighted_mean(values, sample_weight):
     return float(np.average(values, weights=w))
 
 
+@fill_doc
+@validate_args(_PAIR_RULES)
 def per_joint_error(y_true, y_pred, *, skeleton="kinect20"):
     """Euclidean error of every joint in every frame.
 
     Parameters
     ----------
     y_true, y_pred : array-like of shape (n_frames, 3 J) or (n_frames, J, 3)
-    skeleton : str or Skeleton, default="kinect20"
+    %(skeleton)s
 
     Returns
     -------
@@ -63,6 +70,8 @@ def per_joint_error(y_true, y_pred, *, skeleton="kinect20"):
     return np.sqrt(np.sum((a - b) ** 2, axis=-1))
 
 
+@fill_doc
+@validate_args(_PAIR_RULES)
 def sum_joint_errors(y_true, y_pred, *, skeleton="kinect20"):
     """Per-frame sum of joint errors, sJE (paper Sec. 4.1.1).
 
@@ -71,7 +80,7 @@ def sum_joint_errors(y_true, y_pred, *, skeleton="kinect20"):
     Parameters
     ----------
     y_true, y_pred : array-like of shape (n_frames, 3 J) or (n_frames, J, 3)
-    skeleton : str or Skeleton, default="kinect20"
+    %(skeleton)s
 
     Returns
     -------
@@ -88,6 +97,8 @@ def sum_joint_errors(y_true, y_pred, *, skeleton="kinect20"):
     return per_joint_error(y_true, y_pred, skeleton=skeleton).sum(axis=1)
 
 
+@fill_doc
+@validate_args(_WEIGHTED_RULES)
 def mean_sum_joint_error(y_true, y_pred, *, sample_weight=None, skeleton="kinect20"):
     """Mean sJE over frames, msJE (paper Sec. 4.1.1), in metres.
 
@@ -95,7 +106,7 @@ def mean_sum_joint_error(y_true, y_pred, *, sample_weight=None, skeleton="kinect
     ----------
     y_true, y_pred : array-like of shape (n_frames, 3 J) or (n_frames, J, 3)
     sample_weight : array-like of shape (n_frames,), default=None
-    skeleton : str or Skeleton, default="kinect20"
+    %(skeleton)s
 
     Returns
     -------
@@ -104,6 +115,8 @@ def mean_sum_joint_error(y_true, y_pred, *, sample_weight=None, skeleton="kinect
     return _weighted_mean(sum_joint_errors(y_true, y_pred, skeleton=skeleton), sample_weight)
 
 
+@fill_doc
+@validate_args(_WEIGHTED_RULES)
 def mean_per_joint_position_error(y_true, y_pred, *, sample_weight=None, skeleton="kinect20"):
     """Mean Euclidean error over all joints and frames (MPJPE), in metres.
 
@@ -113,7 +126,7 @@ def mean_per_joint_position_error(y_true, y_pred, *, sample_weight=None, skeleto
     ----------
     y_true, y_pred : array-like of shape (n_frames, 3 J) or (n_frames, J, 3)
     sample_weight : array-like of shape (n_frames,), default=None
-    skeleton : str or Skeleton, default="kinect20"
+    %(skeleton)s
 
     Returns
     -------
@@ -123,6 +136,7 @@ def mean_per_joint_position_error(y_true, y_pred, *, sample_weight=None, skeleto
     return _weighted_mean(errors.mean(axis=1), sample_weight)
 
 
+@validate_args({"y_true": ["array-like"], "y_pred": ["array-like"], "sample_weight": ["array-like", None]})
 def tag_rms_error(y_true, y_pred, *, sample_weight=None):
     """Root-mean-square tag error (paper Sec. 4.2.1).
 
@@ -154,6 +168,8 @@ def tag_rms_error(y_true, y_pred, *, sample_weight=None):
     return float(np.sqrt(_weighted_mean((a - b) ** 2, sample_weight)))
 
 
+@fill_doc
+@validate_args({"X": ["array-like"], "groups": ["array-like", None], "skeleton": SKELETON, "average": ["boolean"]})
 def bone_length_cv(X, groups=None, *, skeleton="kinect20", average=True):
     """Coefficient of variation of bone lengths within each sequence.
 
@@ -165,7 +181,7 @@ def bone_length_cv(X, groups=None, *, skeleton="kinect20", average=True):
     X : array-like of shape (n_frames, 3 J), (n_frames, 4 J) or (n_frames, J, 3)
     groups : array-like of shape (n_frames,), default=None
         Sequence id of each row; ``None`` means one sequence.
-    skeleton : str or Skeleton, default="kinect20"
+    %(skeleton)s
     average : bool, default=True
         Return the mean over bones and sequences instead of the full table.
 

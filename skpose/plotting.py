@@ -31,7 +31,10 @@ matching the 2-D views.
 from __future__ import annotations
 
 import numpy as np
+from sklearn.utils._param_validation import StrOptions
 
+from ._docs import fill_doc
+from ._params import SKELETON, validate_args
 from ._skeleton import get_skeleton
 
 __all__ = ["plot_skeleton", "plot_skeletons", "plot_tag_curves", "plot_sweep"]
@@ -120,6 +123,8 @@ def _axis_label(view, which):
     return f"{'-' if sign < 0 else ''}{_AXIS_NAMES[axis]} (m)"
 
 
+@fill_doc
+@validate_args({"skeleton": SKELETON, "show_joints": ["boolean"]})
 def plot_skeleton(
     ax,
     frame,
@@ -148,7 +153,7 @@ def plot_skeleton(
     frame : array-like of shape (3 J,), (4 J,) or (J, 3)
         One skeleton row (positions, optionally followed by confidences) or
         a joint array, in Kinect skeleton space. NaN joints are not drawn.
-    skeleton : str or Skeleton, default="kinect20"
+    %(skeleton)s
     view : {"front", "side", "top"} or (elev, azim), default="front"
         The projection on a 2-D axes, the camera angle on a 3-D axes (where
         a pair of angles in degrees is accepted too).
@@ -253,6 +258,9 @@ def _as_panels(frames, titles):
     return titles, items
 
 
+@fill_doc
+@validate_args({"skeleton": SKELETON, "titles": ["array-like", None], "overlay_kwargs": [dict, None],
+                "projection": [StrOptions({"3d"}), None]})
 def plot_skeletons(
     frames,
     *,
@@ -280,7 +288,7 @@ def plot_skeletons(
         titles. A 2-D array counts as a sequence of rows.
     titles : sequence of str, default=None
         Panel titles when ``frames`` is a sequence.
-    skeleton : str or Skeleton, default="kinect20"
+    %(skeleton)s
     view : {"front", "side", "top"} or (elev, azim), default="front"
         See :func:`plot_skeleton`.
     overlay : str, int or frame, default=None
@@ -331,8 +339,6 @@ def plot_skeletons(
     if n == 0:
         raise ValueError("frames is empty: nothing to plot.")
     three_d = projection == "3d"
-    if projection not in (None, "3d"):
-        raise ValueError(f"projection must be None or '3d', got {projection!r}.")
 
     skip = None
     if overlay is None:

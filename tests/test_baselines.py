@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from conftest import toy_skeletons
+from helpers import toy_skeletons
 from skpose import baselines
 from skpose.baselines import LogisticLinkRegressor
 

@@ -4,7 +4,7 @@ from sklearn.model_selection import GroupKFold
 from sklearn.neighbors import KNeighborsRegressor
 from sklearn.pipeline import make_pipeline
 
-from conftest import toy_skeletons
+from helpers import toy_skeletons
 from skpose import CascadeRegressor, OffsetForestRegressor, OffsetRegressor, SkeletonNormalizer
 
 X, Y, TAGS, G = toy_skeletons(n_frames=30, n_sequences=6, random_state=2)

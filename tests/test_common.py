@@ -23,10 +23,10 @@ from sklearn.base import BaseEstimator, clone, is_regressor
 from sklearn.neighbors import KNeighborsRegressor
 from sklearn.pipeline import make_pipeline
 from sklearn.utils import get_tags
-from sklearn.utils.estimator_checks import parametrize_with_checks
+from sklearn.utils.estimator_checks import check_param_validation, parametrize_with_checks
 
 import skpose
-from conftest import toy_skeletons
+from helpers import toy_skeletons
 
 _ROWS = "fits on sklearn's synthetic 2-10 column X, which is not a skeleton row (60/80 columns)"
 
@@ -190,6 +190,15 @@ def test_sklearn_compatible(estimator, check):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", category=FutureWarning)
         check(estimator)
+
+
+@pytest.mark.parametrize("cls", public_estimators(), ids=lambda c: c.__name__)
+def test_check_param_validation(cls):
+    """Every parameter has a rule in _parameter_constraints, and a bad value is refused by name."""
+    est = fast_instance(cls)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", category=FutureWarning)
+        check_param_validation(cls.__name__, est)
 
 
 def test_every_estimator_is_discovered():

@@ -4,8 +4,9 @@ import pickle
 
 import numpy as np
 
-from conftest import toy_skeletons
+from helpers import toy_skeletons
 from skpose import OffsetForestRegressor
+from skpose._compact import compact_forest, supports_compaction
 
 X, Y, _, _ = toy_skeletons(n_frames=40, n_sequences=4, random_state=6)
 
@@ -36,3 +37,10 @@ def test_median_criterion_keeps_full_trees():
     model = OffsetForestRegressor(n_estimators=2, criterion="absolute_error", random_state=0).fit(X[:60], Y[:60])
     loaded = pickle.loads(pickle.dumps(model))
     np.testing.assert_array_equal(loaded.predict(X), model.predict(X))
+
+
+def test_scikit_learn_tree_state_is_the_layout_we_rebuild():
+    """Fails when scikit-learn changes Tree's private state: compaction would silently stop."""
+    model = OffsetForestRegressor(n_estimators=2, random_state=0).fit(X, Y)
+    assert supports_compaction(model.forest_.estimators_[0].tree_)
+    assert compact_forest(model.forest_) is not model.forest_

@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 from scipy.optimize import minimize
 from scipy.special import logsumexp
 
+from skpose import _fastpath
 from skpose._density import log_kernel_density
 from skpose._energy import (
     frame_energy,
@@ -15,6 +16,13 @@ from skpose._energy import (
     sequence_energy,
     smooth_offline,
 )
+
+
+# The numpy reference and its compiled twin must both pass every check.
+BACKENDS = [
+    "numpy",
+    pytest.param("compiled", marks=pytest.mark.skipif(not _fastpath.available(), reason="numba not installed")),
+]
 
 
 def _energy_1(y, C, inv_s2, prior, alpha):
@@ -37,55 +45,59 @@ def _brute_force(C, inv_s2, prior, alpha, bounds=None):
     return best.fun
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("sigma", [0.02, 0.1, 0.3, 1.0, 5.0])
 @pytest.mark.parametrize("seed", range(6))
-def test_matches_brute_force_in_2d(sigma, seed):
+def test_matches_brute_force_in_2d(sigma, seed, backend):
     rng = np.random.default_rng(seed)
     C = np.r_[rng.normal(0, 0.3, (4, 2)), rng.normal(0.8, 0.05, (3, 2))]
     prior = rng.normal(0.3, 0.3, 2)
     alpha, inv_s2 = 0.5, 1.0 / sigma**2
-    y = minimize_frames(C[None], np.array([inv_s2]), prior[None], alpha, tol=1e-10, max_iter=2000)[0]
+    y = minimize_frames(C[None], np.array([inv_s2]), prior[None], alpha, tol=1e-10, max_iter=2000, backend=backend)[0]
     ours = _energy_1(y, C, inv_s2, prior, alpha)
     assert ours <= _brute_force(C, inv_s2, prior, alpha) + 1e-7
 
 
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("h", [0.001, 0.01, 0.03, 0.1, 0.5])
 @pytest.mark.parametrize("seed", range(5))
-def test_tags_match_dense_search(h, seed):
+def test_tags_match_dense_search(h, seed, backend):
     rng = np.random.default_rng(seed)
     C = np.clip(np.r_[rng.normal(0.3, 0.05, 30), rng.normal(0.7, 0.02, 20)], 0, 1)[:, None]
     prior = np.array([rng.uniform()])
     alpha = 0.5
-    y = minimize_frames(C[None], np.array([1 / h**2]), prior[None], alpha, bounds=(0.0, 1.0))[0]
+    y = minimize_frames(C[None], np.array([1 / h**2]), prior[None], alpha, bounds=(0.0, 1.0), backend=backend)[0]
     grid = np.linspace(0, 1, 200001)
     e = frame_energy(grid[None, :, None], C[None], np.array([1 / h**2]), prior[None], alpha)[0]
     assert 0.0 <= y[0] <= 1.0
     assert _energy_1(y, C, 1 / h**2, prior, alpha) <= e.min() + 1e-9
 
 
-def test_single_start_is_used_only_when_convex_and_agrees_with_all_starts():
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_single_start_is_used_only_when_convex_and_agrees_with_all_starts(backend):
     rng = np.random.default_rng(3)
     C = rng.normal(size=(40, 50, 6)) * 0.05
     prior = rng.normal(size=(40, 6)) * 0.05
     for sigma in (0.05, 2.0):
         inv_s2 = np.full(40, 1 / sigma**2)
-        auto = minimize_frames(C, inv_s2, prior, 0.5, tol=1e-10, max_iter=5000)
-        every = minimize_frames(C, inv_s2, prior, 0.5, tol=1e-10, max_iter=5000, starts="all")
+        auto = minimize_frames(C, inv_s2, prior, 0.5, tol=1e-10, max_iter=5000, backend=backend)
+        every = minimize_frames(C, inv_s2, prior, 0.5, tol=1e-10, max_iter=5000, starts="all", backend=backend)
         e_auto = frame_energy(auto[:, None], C, inv_s2, prior, 0.5)
         e_all = frame_energy(every[:, None], C, inv_s2, prior, 0.5)
         assert np.all(e_auto <= e_all + 1e-9)
 
 
-def test_frames_are_independent_of_the_batch():
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_frames_are_independent_of_the_batch(backend):
     """Bit-identical results whether a frame is minimised alone or with others."""
     rng = np.random.default_rng(0)
     for d, sigma, bounds in ((60, 0.02, None), (60, 0.7, None), (1, 0.03, (0.0, 1.0))):
         C = rng.normal(size=(17, 50, d)) * 0.1
         prior = rng.normal(size=(17, d)) * 0.1
         inv_s2 = np.full(17, 1 / sigma**2) * rng.uniform(0.5, 2, 17)
-        batch = minimize_frames(C, inv_s2, prior, 0.5, bounds)
+        batch = minimize_frames(C, inv_s2, prior, 0.5, bounds, backend=backend)
         for i in (0, 5, 16):
-            alone = minimize_frames(C[i : i + 1], inv_s2[i : i + 1], prior[i : i + 1], 0.5, bounds)
+            alone = minimize_frames(C[i : i + 1], inv_s2[i : i + 1], prior[i : i + 1], 0.5, bounds, backend=backend)
             assert np.array_equal(alone[0], batch[i])
         assert np.array_equal(mean_over_candidates(C[3:4])[0], mean_over_candidates(C)[3])
 
@@ -113,6 +125,6 @@ def test_offline_energy_never_above_causal(seed, alpha, sigma):
     causal = np.empty((m, d))
     causal[0] = mean_over_candidates(C[:1])[0]
     for i in range(1, m):
-        causal[i] = minimize_frames(C[i : i + 1], inv_s2[i : i + 1], causal[i - 1 : i], alpha)[0]
+        causal[i] = minimize_frames(C[i : i + 1], inv_s2[i : i + 1], causal[i - 1 : i], alpha, backend="numpy")[0]
     offline = smooth_offline(C, inv_s2, alpha, causal)
     assert sequence_energy(offline, C, inv_s2, alpha) <= sequence_energy(causal, C, inv_s2, alpha) + 1e-9

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from conftest import toy_skeletons
+from helpers import toy_skeletons
 from skpose import OffsetForestRegressor, TemporalSmoother, _fastpath
 from skpose._energy import frame_energy, minimize_frames
 
@@ -40,8 +40,8 @@ def test_compiled_minimiser_matches_the_reference(d, sigma, bounds):
     if bounds:
         C, prior = np.clip(C + 0.5, 0, 1), np.clip(prior + 0.5, 0, 1)
     inv = np.full(25, 1 / sigma**2) * rng.uniform(0.5, 2.0, 25)
-    ref = minimize_frames(C, inv, prior, 0.5, bounds, 1e-8, 500)
-    fast = _fastpath.minimize_frames(C, inv, prior, 0.5, bounds, 1e-8, 500)
+    ref = minimize_frames(C, inv, prior, 0.5, bounds, 1e-8, 500, backend="numpy")
+    fast = minimize_frames(C, inv, prior, 0.5, bounds, 1e-8, 500, backend="compiled")
     e_ref = frame_energy(ref[:, None], C, inv, prior, 0.5)
     e_fast = frame_energy(fast[:, None], C, inv, prior, 0.5)
     np.testing.assert_allclose(e_fast, e_ref, rtol=1e-9, atol=1e-12)

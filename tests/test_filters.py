@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from conftest import toy_skeletons
+from helpers import toy_skeletons
 from skpose import HoltFilter, OffsetForestRegressor, OneEuroFilter
 
 X, Y, TAGS, G = toy_skeletons(n_frames=20, n_sequences=3, random_state=4)

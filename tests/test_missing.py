@@ -6,7 +6,7 @@ import pytest
 from skpose import KINECT20, OffsetForestRegressor, SkeletonNormalizer, TemporalSmoother, flatten_skeleton
 from skpose._missing import impute_missing_joints
 
-from conftest import toy_skeletons
+from helpers import toy_skeletons
 
 
 def _yaw(deg):

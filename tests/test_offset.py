@@ -11,7 +11,7 @@ from sklearn.pipeline import make_pipeline
 from sklearn.svm import SVR
 from sklearn.multioutput import MultiOutputRegressor
 
-from conftest import toy_skeletons
+from helpers import toy_skeletons
 from skpose import (
     NearestExemplarRegressor,
     OffsetForestRegressor,

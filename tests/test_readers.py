@@ -7,7 +7,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import shared_data
+from helpers import shared_data
 
 from skpose import KINECT20
 from skpose.datasets import (

@@ -8,7 +8,7 @@ import joblib
 import numpy as np
 import pytest
 
-from conftest import toy_skeletons
+from helpers import toy_skeletons
 from skpose import (
     CascadeRegressor,
     KINECT20,

@@ -10,7 +10,7 @@ from sklearn.model_selection import GridSearchCV, GroupKFold, train_test_split
 from sklearn.neighbors import KNeighborsRegressor
 from sklearn.pipeline import make_pipeline
 
-from conftest import toy_skeletons
+from helpers import toy_skeletons
 from skpose import (
     CascadeRegressor,
     OffsetForestRegressor,

@@ -1,0 +1,57 @@
+"""Folds over sequences and out-of-fold predictions, for the models that train on their own residuals.
+
+A forest is nearly exact on its training rows, so a cascade's later layers
+(Eq. 9-11) and the smoother's automatic bandwidth need predictions for rows
+the predicting model has not seen. Folds keep whole sequences together when
+sequence ids are given: neighbouring frames of one take are near copies.
+"""
+
+from __future__ import annotations
+
+from numbers import Integral
+
+import numpy as np
+from sklearn.base import clone
+from sklearn.model_selection import GroupKFold, KFold, check_cv
+
+__all__ = ["sequence_cv", "out_of_fold_predict"]
+
+
+def sequence_cv(cv, groups):
+    """A splitter for ``cv``: an int means that many folds by sequence.
+
+    With at least two sequences an int gives ``GroupKFold`` (at most one fold
+    per sequence); otherwise ``KFold`` over contiguous blocks of rows, i.e.
+    parts of one sequence in time. Any other ``cv`` goes through
+    :func:`sklearn.model_selection.check_cv`.
+    """
+    if isinstance(cv, Integral):
+        n_groups = 0 if groups is None else np.unique(groups).size
+        return GroupKFold(min(cv, n_groups)) if n_groups >= 2 else KFold(cv)
+    return check_cv(cv)
+
+
+def out_of_fold_predict(estimator, X, y, groups, cv, fit_params=None):
+    """Predictions of clones of ``estimator``, each for the rows its fit did not see.
+
+    A plain loop rather than ``cross_val_predict``: it must work the same with
+    metadata routing on or off, and ``groups`` here are the caller's, not routed.
+    Per-row entries of ``fit_params`` (arrays as long as ``X``) are split with
+    the rows.
+
+    Returns
+    -------
+    pred : ndarray of shape (n_samples, n_outputs)
+    """
+    fit_params = fit_params or {}
+    n = X.shape[0]
+    out = np.full((n, int(np.prod(y.shape[1:], dtype=int))), np.nan)
+    for train, test in cv.split(X, y, groups):
+        params = {
+            k: (np.asarray(v)[train] if np.ndim(v) and len(v) == n else v) for k, v in fit_params.items()
+        }
+        model = clone(estimator).fit(X[train], y[train], **params)
+        out[test] = np.asarray(model.predict(X[test]), dtype=np.float64).reshape(len(test), -1)
+    if np.isnan(out).any():
+        raise ValueError("cv must be a partition: every row needs an out-of-fold prediction.")
+    return out
