@@ -51,6 +51,13 @@ class CascadeRegressor(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         Out-of-fold training learns real residuals, which a full step
         over-corrects on new sequences; ``cv=3, learning_rate=0.5`` is a good
         start.
+    n_jobs : int, default=None
+        Folds of the out-of-fold training (with ``cv``) fitted in parallel,
+        through joblib: under ``joblib.parallel_config(backend="dask")`` they
+        run on a Dask cluster (see :doc:`/guide/scaling`). ``None`` means 1
+        unless in a joblib context. The model does not depend on it. The
+        layers themselves are fitted one after another; a forest layer's trees
+        follow its own ``n_jobs``.
 
     Attributes
     ----------
@@ -77,13 +84,15 @@ class CascadeRegressor(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         "n_layers": [Interval(Integral, 1, None, closed="left")],
         "cv": ["cv_object", None],
         "learning_rate": [Interval(Real, 0, 1, closed="right")],
+        "n_jobs": [Integral, None],
     }
 
-    def __init__(self, estimator=None, n_layers=2, *, cv=None, learning_rate=1.0):
+    def __init__(self, estimator=None, n_layers=2, *, cv=None, learning_rate=1.0, n_jobs=None):
         self.estimator = estimator
         self.n_layers = n_layers
         self.cv = cv
         self.learning_rate = learning_rate
+        self.n_jobs = n_jobs
 
     def _base(self):
         base = default_estimator(self.estimator)
@@ -127,7 +136,10 @@ class CascadeRegressor(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
             est = clone(base).fit(Xi, y)
             self.estimators_.append(est)
             if layer + 1 < self.n_layers:
-                step = est.predict(Xi) if cv is None else out_of_fold_predict(base, Xi, y, groups, cv)
+                if cv is None:
+                    step = est.predict(Xi)
+                else:
+                    step = out_of_fold_predict(base, Xi, y, groups, cv, n_jobs=self.n_jobs)
                 current = self._shrink(current, step)
         return self
 

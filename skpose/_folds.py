@@ -13,6 +13,7 @@ from numbers import Integral
 import numpy as np
 from sklearn.base import clone
 from sklearn.model_selection import GroupKFold, KFold, check_cv
+from sklearn.utils.parallel import Parallel, delayed
 
 __all__ = ["sequence_cv", "out_of_fold_predict"]
 
@@ -31,13 +32,24 @@ def sequence_cv(cv, groups):
     return check_cv(cv)
 
 
-def out_of_fold_predict(estimator, X, y, groups, cv, fit_params=None):
+def _fit_predict(estimator, X, y, train, test, params):
+    # One fold, a joblib task. It takes the whole X and y with index arrays, not
+    # X[train] copies: joblib's Dask backend sends an argument once per Parallel
+    # call (or never, when the caller scattered it) only if every task gets the
+    # very same object.
+    model = estimator.fit(X[train], y[train], **params)
+    return np.asarray(model.predict(X[test]), dtype=np.float64).reshape(len(test), -1)
+
+
+def out_of_fold_predict(estimator, X, y, groups, cv, fit_params=None, n_jobs=None):
     """Predictions of clones of ``estimator``, each for the rows its fit did not see.
 
-    A plain loop rather than ``cross_val_predict``: it must work the same with
-    metadata routing on or off, and ``groups`` here are the caller's, not routed.
-    Per-row entries of ``fit_params`` (arrays as long as ``X``) are split with
-    the rows.
+    Not ``cross_val_predict``: it must work the same with metadata routing on
+    or off, and ``groups`` here are the caller's, not routed. Per-row entries
+    of ``fit_params`` (arrays as long as ``X``) are split with the rows. The
+    folds are fitted through joblib, so ``n_jobs`` and
+    ``joblib.parallel_config`` (e.g. ``backend="dask"``) apply; every fold fits
+    its own clone, so the result depends on neither.
 
     Returns
     -------
@@ -45,13 +57,17 @@ def out_of_fold_predict(estimator, X, y, groups, cv, fit_params=None):
     """
     fit_params = fit_params or {}
     n = X.shape[0]
+    splits = list(cv.split(X, y, groups))
+
+    def rows(train):
+        return {k: (np.asarray(v)[train] if np.ndim(v) and len(v) == n else v) for k, v in fit_params.items()}
+
+    preds = Parallel(n_jobs=n_jobs)(
+        delayed(_fit_predict)(clone(estimator), X, y, train, test, rows(train)) for train, test in splits
+    )
     out = np.full((n, int(np.prod(y.shape[1:], dtype=int))), np.nan)
-    for train, test in cv.split(X, y, groups):
-        params = {
-            k: (np.asarray(v)[train] if np.ndim(v) and len(v) == n else v) for k, v in fit_params.items()
-        }
-        model = clone(estimator).fit(X[train], y[train], **params)
-        out[test] = np.asarray(model.predict(X[test]), dtype=np.float64).reshape(len(test), -1)
+    for (_, test), pred in zip(splits, preds):
+        out[test] = pred
     if np.isnan(out).any():
         raise ValueError("cv must be a partition: every row needs an out-of-fold prediction.")
     return out

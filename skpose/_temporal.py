@@ -78,6 +78,11 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         Convergence threshold of the minimiser, relative to :math:`\\sigma_i`.
     max_iter : int, default=200
         Iteration cap of the minimiser, per start.
+    n_jobs : int, default=None
+        The two fits of ``bandwidth="auto"`` run in parallel, through joblib:
+        under ``joblib.parallel_config(backend="dask")`` on a Dask cluster
+        (see :doc:`/guide/scaling`). ``None`` means 1 unless in a joblib
+        context. The model does not depend on it; ``predict`` is sequential.
 
     Attributes
     ----------
@@ -119,10 +124,12 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         "mode": [StrOptions({"causal", "offline"})],
         "tol": [Interval(Real, 0, None, closed="neither")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
+        "n_jobs": [Integral, None],
     }
 
     def __init__(
-        self, estimator=None, *, alpha=0.5, bandwidth="auto", bounds=None, mode="causal", tol=1e-6, max_iter=200
+        self, estimator=None, *, alpha=0.5, bandwidth="auto", bounds=None, mode="causal", tol=1e-6, max_iter=200,
+        n_jobs=None,
     ):
         self.estimator = estimator
         self.alpha = alpha
@@ -131,6 +138,7 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         self.mode = mode
         self.tol = tol
         self.max_iter = max_iter
+        self.n_jobs = n_jobs
 
     def _base(self):
         return default_estimator(self.estimator)
@@ -224,7 +232,7 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         if isinstance(base, FrozenEstimator):
             pred = self.estimator_.predict(X)
         else:  # two folds by sequence; one sequence: its two halves in time
-            pred = out_of_fold_predict(base, X, y, groups, sequence_cv(2, groups), params)
+            pred = out_of_fold_predict(base, X, y, groups, sequence_cv(2, groups), params, n_jobs=self.n_jobs)
         return float(np.mean(np.sum((np.asarray(pred).reshape(Y.shape) - Y) ** 2, axis=1)))
 
     # -------------------------------------------------------------- helpers
