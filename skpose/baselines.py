@@ -70,18 +70,18 @@ def ksys_regressor(skeleton="kinect20"):
     return NearestExemplarRegressor(skeleton=skeleton)
 
 
-def rfr_regressor(n_estimators=50, min_samples_leaf=5, random_state=None, skeleton="kinect20"):
-    """RFR: random forest on offsets (Eq. 3-6)."""
+def rfr_regressor(n_estimators=50, min_samples_leaf=5, random_state=None, skeleton="kinect20", n_jobs=None):
+    """RFR: random forest on offsets (Eq. 3-6); ``n_jobs`` fits the trees in parallel."""
     return OffsetForestRegressor(
-        n_estimators, min_samples_leaf=min_samples_leaf, random_state=random_state, skeleton=skeleton
+        n_estimators, min_samples_leaf=min_samples_leaf, random_state=random_state, skeleton=skeleton, n_jobs=n_jobs
     )
 
 
-def rfra_regressor(n_estimators=50, min_samples_leaf=5, random_state=None, skeleton="kinect20"):
+def rfra_regressor(n_estimators=50, min_samples_leaf=5, random_state=None, skeleton="kinect20", n_jobs=None):
     """RFRA: random forest on hip-centred absolute positions (Sec. 4.1.2)."""
     return OffsetForestRegressor(
         n_estimators, min_samples_leaf=min_samples_leaf, target="absolute",
-        random_state=random_state, skeleton=skeleton,
+        random_state=random_state, skeleton=skeleton, n_jobs=n_jobs,
     )
 
 
@@ -128,10 +128,10 @@ def lr_tagger(alpha=1e-3, skeleton="kinect20"):
     return make_pipeline(*_features(skeleton, scale=True), LogisticLinkRegressor(alpha=alpha))
 
 
-def rfr_tagger(n_estimators=50, min_samples_leaf=5, random_state=None, skeleton="kinect20"):
+def rfr_tagger(n_estimators=50, min_samples_leaf=5, random_state=None, skeleton="kinect20", n_jobs=None):
     """Random forest of tags on H(ST) (Eq. 16); its trees are the smoother's candidates."""
     forest = RandomForestRegressor(
-        n_estimators=n_estimators, min_samples_leaf=min_samples_leaf, random_state=random_state
+        n_estimators=n_estimators, min_samples_leaf=min_samples_leaf, random_state=random_state, n_jobs=n_jobs
     )
     return make_pipeline(*_features(skeleton), forest)
 

@@ -37,3 +37,9 @@ def test_logistic_link_recovers_a_logistic_curve():
         LogisticLinkRegressor().fit(Z, t * 2)
     scaled = LogisticLinkRegressor(bounds=(0, 10), alpha=0.0).fit(Z, 10 * t)
     np.testing.assert_allclose(scaled.predict(Z), 10 * t, atol=1e-3)
+
+
+def test_forest_factories_pass_n_jobs():
+    assert baselines.rfr_regressor(n_jobs=2).n_jobs == 2
+    assert baselines.rfra_regressor(n_jobs=2).n_jobs == 2
+    assert baselines.rfr_tagger(n_jobs=2)[-1].n_jobs == 2
