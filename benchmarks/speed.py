@@ -13,12 +13,10 @@ of the very same forest is measured in the same run as the reference.
 from __future__ import annotations
 
 import argparse
-import json
 import pickle
 import platform
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import sklearn
@@ -28,6 +26,8 @@ from threadpoolctl import threadpool_limits
 import skpose
 from skpose import CascadeRegressor, OffsetForestRegressor, SkeletonNormalizer, TemporalSmoother, baselines
 from skpose.datasets import load_paper_splits
+
+from _output import write_results
 
 # Parameters the hold-out grid search of benchmarks/paper.py picks on this data.
 SKELETON_SMOOTHING = {"bandwidth": 1.0, "alpha": 0.5}
@@ -199,15 +199,9 @@ def main(argv=None):
     parser.add_argument("--out", default="results")
     parser.add_argument("--random-state", type=int, default=0)
     args = parser.parse_args(argv)
-    out_dir = Path(args.out)
-    out_dir.mkdir(parents=True, exist_ok=True)
     with threadpool_limits(1):
         results = run(args.quick, args.random_state)
-    (out_dir / "speed.json").write_text(json.dumps(results, indent=2))
-    report = markdown(results)
-    (out_dir / "speed.md").write_text(report)
-    print(report)
-    return results
+    return write_results(args.out, "speed", results, markdown)
 
 
 if __name__ == "__main__":
