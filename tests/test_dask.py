@@ -36,17 +36,17 @@ QUIET_HTTP = {"dashboard_address": ":0"}
 @pytest.fixture(scope="module")
 def client():
     # A busy 2-core machine can take tens of seconds to start and connect the workers.
-    with dask.config.set({"distributed.comm.timeouts.connect": TIMEOUT, "distributed.comm.timeouts.tcp": TIMEOUT}):
-        with distributed.LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=True,
-            dashboard_address=None,
-            scheduler_kwargs=QUIET_HTTP,
-            silence_logs=logging.ERROR,
-        ) as cluster, distributed.Client(cluster, timeout=TIMEOUT) as client:
-            client.wait_for_workers(2, timeout=180)
-            yield client
+    timeouts = {"distributed.comm.timeouts.connect": TIMEOUT, "distributed.comm.timeouts.tcp": TIMEOUT}
+    with dask.config.set(timeouts), distributed.LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        scheduler_kwargs=QUIET_HTTP,
+        silence_logs=logging.ERROR,
+    ) as cluster, distributed.Client(cluster, timeout=TIMEOUT) as client:
+        client.wait_for_workers(2, timeout=180)
+        yield client
 
 
 @pytest.fixture(scope="module")
