@@ -1,0 +1,134 @@
+"""Bone lengths held fixed: a person's bones do not change length within a sequence.
+
+Corrected (or tracked) skeletons are estimated joint by joint, so their bones
+stretch and shrink from frame to frame, which no body does. :func:`project_to_lengths`
+puts every bone of a frame at a given length, keeping its direction: it walks
+the kinematic tree from the root and places each joint at its parent's new
+position plus the bone's direction times the length. :class:`RunningLengths`
+estimates a person's lengths causally, as the running mean of the lengths
+seen so far in the sequence, so a live stream can use it.
+
+All per-frame arithmetic reduces rows of contiguous arrays (:mod:`skpose._reduce`),
+so a frame gets the same bits alone (streaming) as in a batch.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._reduce import row_sum
+from ._skeleton import get_skeleton
+
+__all__ = ["bone_lengths", "project_to_lengths", "RunningLengths"]
+
+
+def _bone_vectors(positions, sk):
+    return positions[:, sk.bones] - positions[:, sk.parent_index[sk.bones]]
+
+
+def bone_lengths(positions, skeleton):
+    """Length of every bone (joint ``bones[k]`` to its parent) in every frame.
+
+    Parameters
+    ----------
+    positions : ndarray of shape (n, J, 3)
+    skeleton : str or Skeleton
+
+    Returns
+    -------
+    lengths : ndarray of shape (n, J - 1)
+    """
+    sk = get_skeleton(skeleton)
+    vec = _bone_vectors(positions, sk)
+    return np.sqrt(row_sum(vec * vec))
+
+
+def project_to_lengths(positions, lengths, skeleton):
+    """Each frame with its bones set to ``lengths``, directions kept, from the root down.
+
+    Parameters
+    ----------
+    positions : ndarray of shape (n, J, 3)
+    lengths : ndarray of shape (n, J - 1) or (J - 1,)
+        Target length of bone ``k`` (joint ``skeleton.bones[k]`` to its parent).
+    skeleton : str or Skeleton
+
+    Returns
+    -------
+    projected : ndarray of shape (n, J, 3)
+        The root stays where it is; a bone of zero length takes the
+        template's direction.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skpose import KINECT20
+    >>> from skpose._bones import bone_lengths, project_to_lengths
+    >>> rng = np.random.default_rng(0)
+    >>> noisy = KINECT20.template + 0.02 * rng.standard_normal((3, 20, 3))
+    >>> fixed = project_to_lengths(noisy, KINECT20.template_bone_lengths, KINECT20)
+    >>> bool(np.allclose(bone_lengths(fixed, KINECT20), KINECT20.template_bone_lengths))
+    True
+    """
+    sk = get_skeleton(skeleton)
+    pos = np.asarray(positions, dtype=np.float64)
+    target = np.broadcast_to(np.asarray(lengths, dtype=np.float64), (pos.shape[0], sk.n_bones))
+    vec = _bone_vectors(pos, sk)
+    norm = np.sqrt(row_sum(vec * vec))
+    template = sk.template[sk.bones] - sk.template[sk.parent_index[sk.bones]]
+    tiny = np.finfo(np.float64).tiny / np.finfo(np.float64).eps
+    safe = norm > tiny
+    unit = np.where(
+        safe[..., None],
+        vec / np.where(safe, norm, 1.0)[..., None],
+        template / np.maximum(sk.template_bone_lengths, tiny)[:, None],
+    )
+    out = np.empty_like(pos)
+    out[:, 0] = pos[:, 0]
+    parents = sk.parent_index
+    for k, j in enumerate(sk.bones):
+        out[:, j] = out[:, parents[j]] + target[:, k, None] * unit[:, k]
+    return out
+
+
+class RunningLengths:
+    """Causal estimate of a person's bone lengths: the running mean over the sequence so far.
+
+    The state of a sequence is the sum of the lengths seen and their count
+    (arrays with one row per sequence), so several sequences advance in
+    lockstep and a stream carries the same state as a batch.
+
+    Parameters
+    ----------
+    skeleton : str or Skeleton
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skpose import KINECT20
+    >>> from skpose._bones import RunningLengths, bone_lengths
+    >>> keep = RunningLengths(KINECT20)
+    >>> frames = KINECT20.template[None] * np.array([1.0, 1.2, 0.8])[:, None, None]
+    >>> out, state = keep.start(frames[:1])
+    >>> for t in (1, 2):
+    ...     out, state = keep.next(frames[t:t + 1], state)
+    >>> bool(np.allclose(bone_lengths(out, KINECT20), KINECT20.template_bone_lengths))
+    True
+    """
+
+    def __init__(self, skeleton):
+        self.skeleton = get_skeleton(skeleton)
+
+    def start(self, positions):
+        """The first frames of sequences, ``(n, J, 3)``: returns ``(projected, state)``."""
+        lengths = bone_lengths(positions, self.skeleton)
+        return self._project(positions, lengths, np.ones((len(positions), 1)))
+
+    def next(self, positions, state):
+        """Later frames, given the ``state`` left by the previous ones."""
+        total, count = state
+        lengths = bone_lengths(positions, self.skeleton)
+        return self._project(positions, total + lengths, count + 1.0)
+
+    def _project(self, positions, total, count):
+        return project_to_lengths(positions, total / count, self.skeleton), (total, count)
