@@ -34,6 +34,7 @@ import numpy as np
 from scipy.signal import lfilter
 
 from .._params import POSITIVE, RANDOM_STATE, validate_args
+from .._bones import bone_lengths, project_to_lengths
 from .._scale import scale_from_positions
 from .._skeleton import KINECT20
 from .._validation import check_groups, check_positions, flatten_skeleton, sequence_indices
@@ -42,6 +43,7 @@ from ._curves import smooth_noise
 from ._occlusion import BLOCKED, occlusion, visibility_strength
 from ._rotations import unit
 from ._seeding import seed_sequence
+from ._trackers import TrackerProfile, check_tracker
 
 __all__ = ["simulate_kinect"]
 
@@ -51,42 +53,8 @@ _ANKLES = [_J["AnkleLeft"], _J["AnkleRight"]]
 _HANDS = [_J["HandLeft"], _J["HandRight"]]
 _WRISTS = [_J["WristLeft"], _J["WristRight"]]
 
-
-def _sided(table):
-    """Per-joint vectors in the body frame (right, up, back), right side given, left mirrored."""
-    out = np.zeros((KINECT20.n_joints, 3))
-    for name, vec in table.items():
-        vec = np.asarray(vec, dtype=np.float64)
-        if name.endswith("*"):
-            base = name[:-1]
-            out[_J[base + "Right"]] = vec
-            out[_J[base + "Left"]] = vec * np.array([-1.0, 1.0, 1.0])
-        else:
-            out[_J[name]] = vec
-    return out
-
-
-# Tracker joint centre minus motion-capture joint centre, metres for the 1.75 m
-# template, in the trunk frame (right, up, back).
-DEFINITION_OFFSETS = _sided({
-    "HipCenter": (0.0, 0.03, 0.015),
-    "Spine": (0.0, 0.03, 0.005),
-    "ShoulderCenter": (0.0, 0.015, -0.005),
-    "Head": (0.0, 0.02, -0.005),
-    "Shoulder*": (-0.015, 0.015, 0.0),
-    "Elbow*": (0.005, 0.0, 0.005),
-    "Hand*": (0.0, -0.005, 0.0),
-    "Hip*": (0.02, 0.025, 0.0),
-    "Knee*": (0.0, 0.0, -0.015),
-    "Ankle*": (0.0, 0.005, -0.005),
-    "Foot*": (0.0, 0.015, 0.005),
-})
-# Along the bone into each hand (the tracker's hand is further out than mid-palm).
-_HAND_REACH = 0.02
-# Per-sequence spread of the definition offsets (clothing, body shape): in the
-# trunk frame for trunk joints, along the bone for limb joints (a limb a little
-# longer or shorter than the truth, which does not make the bone wobble).
-_OFFSET_SPREAD = 0.015
+# Trunk joints sit on the trunk; the other (limb) joints also get a per-person
+# lengthening of their bone, which does not make the bone wobble.
 _TRUNK_JOINT = np.isin(KINECT20.joint_names, [
     "HipCenter", "Spine", "ShoulderCenter", "Head", "ShoulderLeft", "ShoulderRight", "HipLeft", "HipRight",
 ])
@@ -101,18 +69,7 @@ _PUSH_WEIGHT = np.array([
     for name in KINECT20.joint_names
 ])
 
-# Lateral jitter of a tracked joint, metres.
-_JITTER = np.array([
-    0.006, 0.006, 0.006, 0.009,
-    0.010, 0.013, 0.015, 0.020,
-    0.010, 0.013, 0.015, 0.020,
-    0.012, 0.013, 0.015, 0.019,
-    0.012, 0.013, 0.015, 0.019,
-])
-_DEPTH_NOISE = 1.6e-3  # sigma_z = _DEPTH_NOISE * Z**2
-# Frame-to-frame correlation of the noise (a Gaussian kernel, in frames).
-_NOISE_SIGMA_FRAMES = 0.7
-# Body parts whose joints share part of their noise, and the shared variance.
+# Body parts whose joints share part of their noise.
 _PARTS = (
     ("HipCenter", "Spine", "ShoulderCenter", "Head"),
     ("ShoulderLeft", "ElbowLeft", "WristLeft", "HandLeft"),
@@ -121,34 +78,31 @@ _PARTS = (
     ("HipRight", "KneeRight", "AnkleRight", "FootRight"),
 )
 _PART_OF = np.array([next(k for k, part in enumerate(_PARTS) if name in part) for name in KINECT20.joint_names])
-_NOISE_SHARED = 0.8
 _DRIFT_SHARED = 0.85
+# Blocks a model-fitting tracker moves rigidly: the shoulder girdle and the pelvis.
+_GIRDLES = ((_J["ShoulderCenter"], [_J["ShoulderLeft"], _J["ShoulderRight"]]),
+            (_J["HipCenter"], [_J["HipLeft"], _J["HipRight"]]))
+_WANDER_SHARED = 0.8
 
-# Occlusion pull: share of the way to the occluding surface (depth) and then
-# toward the middle of the occluding part; per-sequence ranges.
-_PULL_DEPTH = (0.85, 1.0)
-_PULL_CENTRE = (0.4, 0.7)
 # Band around each occluder where the view is partly spoiled (template metres).
 _SOFT_MARGIN = 0.08
-# Inferred joints follow their pull with this lag and wander by _DRIFT metres
-# (per axis, over _DRIFT_SIGMA_S) while hidden.
+# Inferred joints follow their pull with this lag and drift over _DRIFT_SIGMA_S while hidden.
 _INFERRED_LAG_S = 0.12
-_DRIFT = 0.12
 _DRIFT_SIGMA_S = 0.5
 # Hands closer than _MERGE_NEAR are one blob, farther than _MERGE_FAR two.
 _MERGE_NEAR, _MERGE_FAR = 0.12, 0.22
 # Limb confusion: twins closer than _OVERLAP_NEAR across the line of sight are
 # fully confused, farther than _OVERLAP_FAR not at all; the far one must be at
-# least _BEHIND deeper. Share of the pull, per sequence.
+# least _BEHIND deeper.
 _PAIRS = np.array([[_J[f"{j}Left"], _J[f"{j}Right"]] for j in ("Elbow", "Wrist", "Hand", "Knee", "Ankle", "Foot")])
 _OVERLAP_NEAR, _OVERLAP_FAR, _BEHIND = 0.06, 0.40, 0.05
-_CONFUSION = (0.8, 1.0)
 # Tracking states flicker near the occlusion threshold: noise on the penetration.
 _FLICKER = 0.08
 _FLICKER_SIGMA_FRAMES = 1.5
-# Feet closer than this to the floor merge with it; share of the way to the ankle.
+# Feet closer than this to the floor merge with it.
 _FOOT_ON_FLOOR = 0.10
-_FOOT_PULL = (0.2, 0.45)
+# A graded confidence drops by this much (before clipping) for a fully hidden joint.
+_GRADED_OCCLUSION = 3.0
 
 
 def _smoothstep(x):
@@ -156,15 +110,33 @@ def _smoothstep(x):
     return x * x * (3.0 - 2.0 * x)
 
 
+def _orthonormal(right, up):
+    """(right, up, back) unit axes from a right vector and an approximate up vector."""
+    right = unit(right)
+    up = unit(up - np.sum(up * right, axis=-1, keepdims=True) * right)
+    return np.stack([right, up, np.cross(right, up)], axis=-2)  # (n, 3 axes, 3)
+
+
 def _trunk_frame(P):
     """Right, up and back unit vectors of the trunk in every frame."""
-    right = unit(
-        P[:, _J["ShoulderRight"]] - P[:, _J["ShoulderLeft"]] + P[:, _J["HipRight"]] - P[:, _J["HipLeft"]]
-    )
-    up = P[:, _J["ShoulderCenter"]] - P[:, _J["HipCenter"]]
-    up = unit(up - np.sum(up * right, axis=-1, keepdims=True) * right)
-    back = np.cross(right, up)
-    return np.stack([right, up, back], axis=-2)  # (n, 3 axes, 3)
+    right = P[:, _J["ShoulderRight"]] - P[:, _J["ShoulderLeft"]] + P[:, _J["HipRight"]] - P[:, _J["HipLeft"]]
+    return _orthonormal(right, P[:, _J["ShoulderCenter"]] - P[:, _J["HipCenter"]])
+
+
+def body_frames(P, floor_normal):
+    """The frames of :data:`~._trackers.FRAMES` in every frame: (n, 3 frames, 3 axes, 3).
+
+    Thorax: the shoulder line and the spine above the Spine joint; pelvis:
+    the hip line and the pelvis's own up (HipCenter to Spine); floor: up
+    from the floor, right along the hip line.
+    """
+    pelvis_right = P[:, _J["HipRight"]] - P[:, _J["HipLeft"]]
+    thorax = _orthonormal(P[:, _J["ShoulderRight"]] - P[:, _J["ShoulderLeft"]],
+                          P[:, _J["ShoulderCenter"]] - P[:, _J["Spine"]])
+    pelvis = _orthonormal(pelvis_right, P[:, _J["Spine"]] - P[:, _J["HipCenter"]])
+    up = np.broadcast_to(floor_normal, pelvis_right.shape)
+    floor = _orthonormal(pelvis_right - np.sum(pelvis_right * up, axis=-1, keepdims=True) * up, up)
+    return np.stack([thorax, pelvis, floor], axis=1)
 
 
 def _surface_push(P, frame, ray, scale):
@@ -182,21 +154,35 @@ def _lowpass(x, alpha):
     return y + x[:1]
 
 
-def _recording(seed, n_frames, frame_rate):
+def _person(seed, profile):
+    """How the tracker sees one person (body shape, clothing): the same in every take.
+
+    Every joint is shifted in the trunk frame, and each limb bone lengthened
+    or shortened along itself.
+    """
+    rng = np.random.default_rng(seed)
+    J = KINECT20.n_joints
+    return {
+        "offsets": profile.person_spread * rng.standard_normal((J, 3)),
+        "limb_offsets": profile.limb_spread * rng.standard_normal(J) * ~_TRUNK_JOINT,
+    }
+
+
+def _recording(seed, n_frames, frame_rate, profile):
     """The random part of one recording: tracker quirks, drift and noise, from its own stream."""
     rng = np.random.default_rng(seed)
     J = KINECT20.n_joints
     return {
-        "pull_depth": rng.uniform(*_PULL_DEPTH),
-        "pull_centre": rng.uniform(*_PULL_CENTRE),
-        "confusion": rng.uniform(*_CONFUSION),
-        "foot_pull": rng.uniform(*_FOOT_PULL),
-        "offsets": DEFINITION_OFFSETS + _OFFSET_SPREAD * rng.standard_normal((J, 3)) * _TRUNK_JOINT[:, None],
-        "limb_offsets": _OFFSET_SPREAD * rng.standard_normal(J) * ~_TRUNK_JOINT,
+        "pull_depth": rng.uniform(*profile.pull_depth),
+        "pull_centre": rng.uniform(*profile.pull_centre),
+        "confusion": rng.uniform(*profile.confusion),
+        "foot_pull": rng.uniform(*profile.foot_pull),
         "drift": _part_noise(rng, n_frames, _DRIFT_SIGMA_S * frame_rate, _DRIFT_SHARED),
-        "jitter": _part_noise(rng, n_frames, _NOISE_SIGMA_FRAMES, _NOISE_SHARED),
-        "depth_noise": _part_noise(rng, n_frames, _NOISE_SIGMA_FRAMES, _NOISE_SHARED, axes=()),
+        "jitter": _part_noise(rng, n_frames, profile.noise_sigma_frames, profile.noise_shared),
+        "depth_noise": _part_noise(rng, n_frames, profile.noise_sigma_frames, profile.noise_shared, axes=()),
         "flicker": smooth_noise(rng, n_frames, (J,), _FLICKER_SIGMA_FRAMES),
+        "wander": _part_noise(rng, n_frames, profile.wander_sigma_s * frame_rate, _WANDER_SHARED),
+        "level": smooth_noise(rng, n_frames, (J,), profile.confidence_sigma_s * frame_rate),
     }
 
 
@@ -209,18 +195,25 @@ def _per_row(draws, sequences, key, n):
     return out
 
 
-_TIME_SERIES = frozenset(["drift", "jitter", "depth_noise", "flicker"])
+_TIME_SERIES = frozenset(["drift", "jitter", "depth_noise", "flicker", "wander", "level"])
 
 
-def track(P, floor_normal, floor_offset, sequences, frame_rate, seeds):
+def track(P, floor_normal, floor_offset, sequences, frame_rate, seeds, profile, person_seeds=None):
     """Simulated tracker output for sensor-space ground truth ``P`` (n, 20, 3).
 
     ``sequences`` are the row indices of each recording, ``seeds`` one
     SeedSequence per recording, so a recording's output does not depend on
-    the others.
+    the others; ``person_seeds`` (one per recording, default: derived from
+    ``seeds``) say who is filmed -- recordings of one person share them, and
+    with them how the tracker misplaces that person's joints.
     """
     n, J, _ = P.shape
-    draws = [_recording(s, len(rows), frame_rate) for s, rows in zip(seeds, sequences)]
+    if person_seeds is None:
+        person_seeds = [np.random.SeedSequence(s.entropy, spawn_key=s.spawn_key + (0,)) for s in seeds]
+    draws = [
+        {**_recording(s, len(rows), frame_rate, profile), **_person(ps, profile)}
+        for s, ps, rows in zip(seeds, person_seeds, sequences)
+    ]
     row = lambda key: _per_row(draws, sequences, key, n)  # noqa: E731
     seq = np.empty(n, dtype=np.intp)
     for k, rows in enumerate(sequences):
@@ -232,14 +225,17 @@ def track(P, floor_normal, floor_offset, sequences, frame_rate, seeds):
     strength = visibility_strength(soft)
     ray = unit(P)
     frame = _trunk_frame(P)
+    frames = body_frames(P, floor_normal[seq])
     foot_height = np.einsum("nfd,nd->nf", P[:, _FEET], floor_normal[seq]) + floor_offset[seq, None]
     on_floor = foot_height < _FOOT_ON_FLOOR * scale[:, None]
 
-    # Systematic errors of every joint.
-    est = P + np.einsum("njc,ncd->njd", row("offsets"), frame) * sc
+    # Systematic errors of every joint: the tracker's joint definitions, then the person's.
+    est = P + np.einsum("fjc,nfcd->njd", profile.offset_table, frames) * sc
+    est += np.einsum("njc,ncd->njd", row("offsets"), frame) * sc
     est[:, 1:] += (row("limb_offsets")[:, 1:] * scale[:, None])[..., None] * unit(P[:, 1:] - P[:, _PARENT[1:]])
+    est += (profile.depth_bias_table * scale[:, None])[..., None] * ray
     est += _surface_push(P, frame, ray, scale)
-    est[:, _HANDS] += _HAND_REACH * sc * unit(P[:, _HANDS] - P[:, _WRISTS])
+    est[:, _HANDS] += profile.hand_reach * sc * unit(P[:, _HANDS] - P[:, _WRISTS])
     est[:, _FEET] += row("foot_pull")[:, None, None] * on_floor[..., None] * (P[:, _ANKLES] - P[:, _FEET])
 
     # Inferred joints: pulled onto the occluder, lagging behind and drifting;
@@ -252,21 +248,43 @@ def track(P, floor_normal, floor_offset, sequences, frame_rate, seeds):
     drift = row("drift")
     for rows in sequences:
         hidden = _lowpass(strength[rows], alpha)[..., None]
-        est[rows] += _lowpass(pull[rows], alpha) + _DRIFT * sc[rows] * hidden * drift[rows]
+        est[rows] += _lowpass(pull[rows], alpha) + profile.inferred_drift * sc[rows] * hidden * drift[rows]
 
-    # Noise: lateral jitter (more on inferred joints) and depth noise along the ray.
-    sigma_lat = _JITTER * (1.0 + 1.5 * strength)
+    # Slow wander of every joint, then noise: lateral jitter (more on inferred
+    # joints) and depth noise along the ray.
+    systematic = est.copy() if profile.rigid_girdles else None
+    est += (profile.wander_table * scale[:, None])[..., None] * row("wander")
+    sigma_lat = profile.jitter_table * (1.0 + 1.5 * strength)
     est += sigma_lat[..., None] * row("jitter")
-    est += (_DEPTH_NOISE * P[..., 2] ** 2 * row("depth_noise"))[..., None] * ray
+    est += (profile.depth_noise * P[..., 2] ** 2 * row("depth_noise"))[..., None] * ray
     # One blob, one estimate: merged hands share their noise too.
     _merge_hands(est, P, strength, scale)
+    if profile.rigid_girdles:
+        for anchor, joints in _GIRDLES:
+            est[:, joints] = est[:, [anchor]] + systematic[:, joints] - systematic[:, [anchor]]
+    if np.any(profile.held_table > 0):
+        for rows in sequences:
+            est[rows] = _hold_bones(est[rows], profile.held_table)
 
     # A clear line of sight is tracked; one that touches an occluder flickers
     # between tracked and inferred around the blocking threshold.
     inferred = (depth > 0) & (depth + _FLICKER * row("flicker") > BLOCKED)
     inferred[:, _FEET] |= on_floor
-    inferred |= _clamp_to_view(est, P)
-    return flatten_skeleton(est, np.where(inferred, 0.0, 1.0))
+    outside = _clamp_to_view(est, P)
+    if profile.confidence == "graded":
+        level = profile.confidence_table[:, 0] + profile.confidence_table[:, 1] * row("level")
+        conf = np.clip(level - _GRADED_OCCLUSION * strength, 0.0, 1.0)
+        conf[outside] = 0.0
+    else:
+        conf = np.where(inferred | outside, 0.0, 1.0)
+    return flatten_skeleton(est, conf)
+
+
+def _hold_bones(est, weights):
+    """A model-fitting tracker: bones pulled toward the recording's median length by ``weights``."""
+    lengths = bone_lengths(est, KINECT20)
+    held = np.median(lengths, axis=0)
+    return project_to_lengths(est, weights * held + (1.0 - weights) * lengths, KINECT20)
 
 
 def _part_noise(rng, n_frames, sigma_frames, shared, axes=(3,)):
@@ -331,10 +349,11 @@ def _clamp_to_view(est, P):
     "camera": [Camera, list, tuple, None],
     "groups": ["array-like", None],
     "frame_rate": POSITIVE,
+    "tracker": [str, TrackerProfile],
     "random_state": RANDOM_STATE,
 })
-def simulate_kinect(gt, camera, *, groups=None, frame_rate=30.0, random_state=None):
-    """Simulate what a Kinect v1 skeleton tracker reports for ground-truth motion.
+def simulate_kinect(gt, camera, *, groups=None, frame_rate=30.0, tracker="kinect-sdk-v1", random_state=None):
+    """Simulate what a Kinect v1 class skeleton tracker reports for ground-truth motion.
 
     Parameters
     ----------
@@ -350,6 +369,13 @@ def simulate_kinect(gt, camera, *, groups=None, frame_rate=30.0, random_state=No
         joints) never cross sequences. ``None`` means one sequence.
     frame_rate : float, default=30.0
         Frames per second, for the time constants of the temporal effects.
+    tracker : {"kinect-sdk-v1", "msr-action3d"} or TrackerProfile, default="kinect-sdk-v1"
+        Which tracker to imitate: where it puts each joint, how steady it
+        holds the bones, its noise and its confidences (see
+        :data:`~skpose.datasets.TRACKERS` and the simulator documentation).
+        ``"kinect-sdk-v1"`` is the Kinect for Windows SDK v1 (as in
+        UTKinect-Action3D); ``"msr-action3d"`` the tracker of the MSR
+        Action3D recordings, a fitted body model with fixed segments.
     random_state : int, RandomState instance, Generator or None, default=None
         Seed of the random part of the error. The same seed gives
         bit-identical output.
@@ -358,8 +384,10 @@ def simulate_kinect(gt, camera, *, groups=None, frame_rate=30.0, random_state=No
     -------
     X : ndarray of shape (n_frames, 80)
         Simulated tracker rows in sensor space: 20 joint positions then 20
-        confidences (1 tracked, 0 inferred). The matching ground truth in
-        sensor space is ``camera.to_sensor(gt)``.
+        confidences (``"kinect-sdk-v1"``: 1 tracked, 0 inferred;
+        ``"msr-action3d"``: graded in [0, 1]). The matching ground truth in
+        sensor space is ``camera.to_sensor(gt)``. Each sequence is taken to
+        be another person.
 
     See Also
     --------
@@ -386,6 +414,7 @@ def simulate_kinect(gt, camera, *, groups=None, frame_rate=30.0, random_state=No
     >>> int(side[0, 60 + KINECT20.index("ElbowRight")])   # the near one is tracked
     1
     """
+    profile = check_tracker(tracker)
     P = check_positions(gt, KINECT20, name="gt")
     n = P.shape[0]
     if n == 0:
@@ -421,4 +450,4 @@ def simulate_kinect(gt, camera, *, groups=None, frame_rate=30.0, random_state=No
     if np.any(sensor[..., 2] <= 0):
         raise ValueError("Some joints are at or behind the sensor plane (z <= 0); check the camera.")
     seeds = seed_sequence(random_state).spawn(len(sequences))
-    return track(sensor, normals, offsets, sequences, frame_rate, seeds)
+    return track(sensor, normals, offsets, sequences, frame_rate, seeds, profile)
