@@ -8,11 +8,12 @@ registry is the one place that lists them.
 from __future__ import annotations
 
 from ._golf import GOLF
+from ._lift import LIFT
 from ._throw import THROW
 
 __all__ = ["ACTIONS", "check_action"]
 
-ACTIONS = {"golf": GOLF, "throw": THROW}
+ACTIONS = {"golf": GOLF, "throw": THROW, "lift": LIFT}
 
 
 def check_action(action):

@@ -98,8 +98,9 @@ class Camera:
         return normal, -float(normal @ self.translation)
 
 
-# A player stands roughly in front of the sensor, not exactly on its axis.
-_LATERAL_RANGE = (-0.25, 0.25)
+# A player stands roughly in front of the sensor, not exactly on its axis (the
+# MSR Action3D performers stand 0.1-0.3 m off it, the UTKinect ones up to 0.7 m).
+_LATERAL_RANGE = (-0.45, 0.45)
 
 
 def sample_camera(rng, person_height, view_range, distance_range, height_range):

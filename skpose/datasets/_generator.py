@@ -12,6 +12,7 @@ from .._skeleton import KINECT20
 from ._actions import ACTIONS, check_action
 from ._seeding import seed_sequence
 from ._synthesis import Settings, plan_sequences, render
+from ._trackers import TrackerProfile, check_tracker
 
 __all__ = ["make_swings"]
 
@@ -43,6 +44,8 @@ def _describe(action, n_sequences, n_frames, n_subjects):
     "camera_height_range": PAIR,
     "height_range": PAIR,
     "frame_rate": POSITIVE,
+    "from_standing": [Interval(Real, 0, 1, closed="both")],
+    "tracker": [str, TrackerProfile],
     "random_state": RANDOM_STATE,
 })
 def make_swings(
@@ -58,6 +61,8 @@ def make_swings(
     camera_height_range=Settings.camera_height_range,
     height_range=Settings.height_range,
     frame_rate=Settings.frame_rate,
+    from_standing=Settings.from_standing,
+    tracker="kinect-sdk-v1",
     random_state=None,
 ):
     """Generate whole golf swings (or overhand throws) with simulated Kinect v1 skeletons.
@@ -98,6 +103,16 @@ def make_swings(
     height_range : (float, float), default=(1.50, 1.95)
         Performers' statures, metres.
     frame_rate : float, default=30.0
+    from_standing : float, default=0.5
+        Share of the takes (drawn per take) that start standing upright with
+        the arms hanging, step into the first pose, and after the last pose
+        relax back to standing (the ``"stand"`` and ``"relax"`` keyframes,
+        tags 0 and 1), as people filmed without a cue do; the other takes
+        run from the first pose to the last. Actions without such an
+        approach (``"lift"`` starts and ends standing anyway) ignore it.
+    tracker : {"kinect-sdk-v1", "msr-action3d"} or TrackerProfile, default="kinect-sdk-v1"
+        The tracker whose output ``X`` imitates (see :func:`simulate_kinect`).
+        A performer's takes share how the tracker misplaces their joints.
     random_state : int, RandomState instance, Generator or None, default=None
         Seed of every random choice; the same seed gives bit-identical output.
 
@@ -132,6 +147,7 @@ def make_swings(
     0.95
     """
     act = check_action(action)
+    profile = check_tracker(tracker)
     if n_subjects is None:
         n_subjects = math.ceil(n_sequences / 4)
     if n_subjects > n_sequences:
@@ -146,13 +162,15 @@ def make_swings(
         camera_height_range=check_pair(camera_height_range, "camera_height_range", 0.0, 3.0),
         height_range=check_pair(height_range, "height_range", 1.0, 2.3),
         frame_rate=float(frame_rate),
+        from_standing=float(from_standing),
     )
     plans = plan_sequences(act, n_sequences, settings, seed_sequence(random_state))
-    data = render(act, plans, settings.frame_rate)
+    data = render(act, plans, settings.frame_rate, profile)
     data.update(
         keyframes=dict(zip(act.keyframe_names, act.tags.tolist())),
         frame_rate=settings.frame_rate,
         action=action,
+        tracker=profile.name,
         joint_names=KINECT20.joint_names,
         DESCR=_describe(action, n_sequences, len(data.tags), n_subjects),
     )

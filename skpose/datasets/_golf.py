@@ -5,13 +5,22 @@ to the golfer's left (-x). Angles follow the usual coaching descriptions of a
 full driver swing (e.g. shoulders about 90 degrees and hips about 45 degrees
 turned at the top, hips about 40 degrees open and shoulders nearly square at
 impact, chest facing past the target at the finish with the trail heel up).
+
+Golfers differ (per golfer, less between one golfer's takes): backswing and
+follow-through length (from a half, practice-like swing to a long one),
+swing plane, stance width, posture (from a nearly upright stance, as people
+swinging without a club stand in the MSR Action3D recordings, to a deep
+address), knee flex, tempo, and the grip (a quarter of them swing with the
+hands apart). A take may start standing upright, arms hanging, step into
+the address, and relax back to standing after the finish (the action's
+``"stand"`` and ``"relax"`` keyframes, tags 0 and 1).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ._keyframes import Action, build_table, channel, jitter_table
+from ._keyframes import Action, build_table, channel, jitter_table, with_approach
 
 _KEYFRAMES = (
     ("address", 0.0, {}),
@@ -55,6 +64,8 @@ _KEYFRAMES = (
 )
 
 _ADDRESS = {
+    "hold": 1.0,
+    "grip_gap": 0.09,  # mid-palm to mid-palm along the shaft, lead hand above the trail hand
     "pelvis_tilt": 22, "trunk_flex": 16, "trunk_side": 8, "neck_flex": 22, "pelvis_back": 0.12,
     "l_sh_plane": 18, "l_sh_elev": 40, "l_elbow": 4, "l_wrist_flex": 25, "l_wrist_dev": 5,
     "l_clav_prot": 12, "r_clav_prot": 16, "r_clav_elev": -5,
@@ -62,27 +73,39 @@ _ADDRESS = {
     "l_knee": 20, "r_knee": 20,
 }
 
-NAMES = tuple(k[0] for k in _KEYFRAMES)
-TAGS = np.array([k[1] for k in _KEYFRAMES])
-TABLE = build_table(_ADDRESS, [k[2] for k in _KEYFRAMES])
+NAMES = ("stand",) + tuple(k[0] for k in _KEYFRAMES) + ("relax",)
+TAGS = np.array([0.0] + [k[1] for k in _KEYFRAMES] + [1.0])
+TABLE = with_approach(build_table(_ADDRESS, [k[2] for k in _KEYFRAMES]))
 
-# Channels that a longer or shorter backswing scales (relative to address).
-_BACKSWING = [channel(c) for c in (
-    "pelvis_turn", "trunk_turn", "l_sh_plane", "l_sh_elev", "l_wrist_dev", "l_knee_out",
+# Channels that a longer or shorter backswing scales (relative to address): the
+# body's turn, and separately the lead arm's swing (people swinging without a
+# club turn little but still swing the arms up to shoulder height).
+_BACKSWING = [channel(c) for c in ("pelvis_turn", "trunk_turn", "l_knee_out")]
+_ARM_SWING = [channel(c) for c in ("l_sh_plane", "l_sh_elev", "l_wrist_dev")]
+# Channels that a shorter follow-through scales (relative to impact).
+_FOLLOW = [channel(c) for c in (
+    "pelvis_turn", "trunk_turn", "l_sh_plane", "l_sh_elev", "l_sh_rot", "l_elbow", "l_wrist_dev",
+    "l_clav_elev", "r_knee", "r_knee_out", "r_heel",
 )]
+# Forward lean of the address posture, scaled per golfer (the head still looks at the ball).
+_POSTURE = [channel(c) for c in ("pelvis_tilt", "trunk_flex", "pelvis_back")]
+# A golfer who swings with the hands apart holds them this far apart along the "shaft".
+_APART_SHARE, _APART_GAP = 0.4, (0.2, 0.45)
 
 
 def sample_tempo(rng):
-    """Per-golfer timing: total swing 1.5-3 s, backswing:downswing about 3:1."""
+    """Per-golfer timing: total swing 1-3 s, backswing:downswing about 3:1."""
     return {
-        "total": rng.uniform(1.5, 3.0),
-        "ratio": rng.uniform(2.6, 3.4),
-        "follow": rng.uniform(0.8, 1.2),
+        "total": rng.uniform(1.0, 3.0),
+        "ratio": rng.uniform(2.4, 3.4),
+        "follow": rng.uniform(0.7, 1.2),
+        "approach": rng.uniform(0.4, 1.2),
+        "relax": rng.uniform(0.4, 1.2),
     }
 
 
 def sample_durations(rng, tempo):
-    """Seconds between the seven keyframes for one swing of a golfer with ``tempo``."""
+    """Seconds between the nine keyframes for one swing of a golfer with ``tempo``."""
     total = tempo["total"] * rng.uniform(0.95, 1.05)
     ratio = tempo["ratio"] * rng.uniform(0.95, 1.05)
     backswing = total / (1.0 + 1.0 / ratio + tempo["follow"])
@@ -92,31 +115,64 @@ def sample_durations(rng, tempo):
     down = rng.uniform(0.5, 0.6)
     front = rng.uniform(0.3, 0.4)
     return np.array([
+        tempo["approach"] * rng.uniform(0.85, 1.15),
         take * backswing, (1 - take) * backswing,
         down * downswing, (1 - down) * downswing,
         front * follow, (1 - front) * follow,
+        tempo["relax"] * rng.uniform(0.85, 1.15),
     ])
 
 
 def vary(table, rng, amount=1.0):
-    """Stance, posture, swing plane and backswing length of one golfer (or one take)."""
+    """Stance, posture, grip, swing plane and swing length of one golfer (``amount=1``) or one take."""
     t = table.copy()
-    top, down = NAMES.index("top"), NAMES.index("downswing")
-    # Backswing length: from a three-quarter swing to a long, past-parallel one.
-    length = 1.0 + amount * rng.uniform(-0.25, 0.1)
-    for k, share in ((top, 1.0), (down, 0.6)):
-        t[k, _BACKSWING] = t[0, _BACKSWING] + (1 + share * (length - 1)) * (t[k, _BACKSWING] - t[0, _BACKSWING])
+    address, top, down = NAMES.index("address"), NAMES.index("top"), NAMES.index("downswing")
+    impact, finish = NAMES.index("impact"), NAMES.index("finish")
+    swing = slice(address, finish + 1)
+    # Backswing length: from a half (practice) swing to a long, past-parallel one,
+    # and a follow-through that is cut short in proportion.
+    length = 1.0 + amount * rng.uniform(-0.6, 0.1)
+    arm_length = 1.0 + amount * rng.uniform(-0.35, 0.1)
+    for channels, scale in ((_BACKSWING, length), (_ARM_SWING, arm_length)):
+        for k, share in ((top, 1.0), (down, 0.6)):
+            t[k, channels] = t[address, channels] + (1 + share * (scale - 1)) * (
+                t[k, channels] - t[address, channels])
+    follow = min(1.0, length + amount * rng.uniform(-0.1, 0.2))
+    for k in range(impact + 1, finish + 1):
+        t[k, _FOLLOW] = t[impact, _FOLLOW] + follow * (t[k, _FOLLOW] - t[impact, _FOLLOW])
+    # Posture: from nearly upright to a deep address, held through the swing.
+    t[swing, _POSTURE] *= 1.0 + amount * rng.uniform(-0.65, 0.15)
+    # The head stays on the ball while the shoulders turn, looking down at it.
+    t[swing, channel("neck_flex")] += amount * rng.uniform(-5.0, 20.0)
+    keep_eye = amount * rng.uniform(0.5, 0.9)
+    turn = t[:, channel("pelvis_turn")] + t[:, channel("trunk_turn")]
+    t[address:impact + 1, channel("neck_turn")] -= keep_eye * turn[address:impact + 1]
+    if amount >= 1.0 and rng.uniform() < _APART_SHARE:
+        t[:, channel("grip_gap")] = rng.uniform(*_APART_GAP)
+        t[:, channel("grip_bar")] = rng.uniform(0.5, 1.0)
+    # How the turn splits between hips and shoulders (without a club people
+    # turn the hips nearly as much as the shoulders), and how high the lead arm goes.
+    split = amount * rng.uniform(-0.15, 0.3)
+    arm = amount * rng.uniform(-20.0, 10.0)
+    for k in (top, down):
+        total = t[k, channel("pelvis_turn")] + t[k, channel("trunk_turn")]
+        t[k, channel("pelvis_turn")] += split * total
+        t[k, channel("trunk_turn")] -= split * total
+        t[k, channel("l_sh_elev")] += arm
     # Swing plane: flatter (arm more across the chest) or more upright (arm higher).
-    plane = amount * rng.uniform(-12.0, 12.0)
+    plane = amount * rng.uniform(-30.0, 12.0)
     t[top:down + 1, channel("l_sh_plane")] += plane
     t[top:down + 1, channel("l_sh_elev")] -= 0.6 * plane
     # Stance width and posture hold for the whole swing.
-    t[:, channel("l_foot_x")] *= 1.0 + amount * rng.uniform(-0.15, 0.12)
+    # Stance: from feet together-ish (no club) to wider than the shoulders.
+    t[:, channel("l_foot_x")] *= 1.0 + amount * rng.uniform(-0.55, 0.12)
     t[:, channel("r_foot_x")] = t[:, channel("l_foot_x")]
-    t[:, channel("pelvis_tilt")] += amount * rng.uniform(-5.0, 5.0)
-    t[:, channel("l_knee")] += amount * rng.uniform(-5.0, 5.0)
-    t[:, channel("r_knee")] += amount * rng.uniform(-5.0, 5.0)
-    return jitter_table(t, rng, degrees=2.5 * amount, metres=0.01 * amount)
+    t[swing, channel("pelvis_tilt")] += amount * rng.uniform(-5.0, 5.0)
+    t[swing, channel("l_knee")] += amount * rng.uniform(-8.0, 5.0)
+    t[swing, channel("r_knee")] += amount * rng.uniform(-8.0, 5.0)
+    t = jitter_table(t, rng, degrees=3.5 * amount, metres=0.01 * amount)
+    t[-1] = t[0]  # relaxing back to the stance the golfer started from
+    return t
 
 
 GOLF = Action(
@@ -127,5 +183,6 @@ GOLF = Action(
     sample_durations=sample_durations,
     sample_tempo=sample_tempo,
     vary=vary,
-    grip=True,
+    grip="club",
+    approach=True,
 )

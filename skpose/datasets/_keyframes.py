@@ -17,7 +17,7 @@ from typing import Callable
 import numpy as np
 
 from ._curves import hermite_keyframes, smooth_noise
-from ._rig import CHANNELS, LENGTH_CHANNELS
+from ._rig import CHANNELS, LENGTH_CHANNELS, STILL_CHANNELS
 
 _INDEX = {c: i for i, c in enumerate(CHANNELS)}
 
@@ -42,8 +42,14 @@ class Action:
     vary : callable
         ``vary(table, rng, amount)`` -> a varied copy of the table; ``amount``
         is 1 for a new subject and smaller for another take of the same one.
-    grip : bool
-        Whether the hands hold a club together (golf).
+    grip : str or None
+        What the hands hold: ``"club"`` (golf: the trail hand on the shaft
+        below the lead hand), ``"box"`` (both hands on the sides of a box)
+        or None (free arms).
+    approach : bool
+        Whether the first and the last keyframe are a standing approach and
+        a relaxation back to standing (``"stand"`` and ``"relax"``), which a
+        take may leave out (:func:`trim_approach`).
     """
 
     name: str
@@ -53,7 +59,8 @@ class Action:
     sample_durations: Callable
     sample_tempo: Callable
     vary: Callable
-    grip: bool = False
+    grip: str | None = None
+    approach: bool = False
 
     def key(self, name):
         """Row of keyframe ``name`` in :attr:`table`."""
@@ -96,13 +103,37 @@ _SWAY_SIGMA_S = 0.35
 
 
 def _is_planted(name):
-    return any(part in name for part in _PLANTED)
+    return name in STILL_CHANNELS or any(part in name for part in _PLANTED)
 
 
 def _per_channel(degrees, metres):
     return np.array([
         0.0 if _is_planted(c) else metres if c in LENGTH_CHANNELS else degrees for c in CHANNELS
     ])
+
+
+# Standing upright, arms hanging a little in front of the thighs, knees soft: how
+# a performer waits before an action and relaxes after it.
+STAND = {
+    "pelvis_tilt": 3, "neck_flex": 3, "l_knee": 5, "r_knee": 5,
+    "l_sh_plane": 20, "l_sh_elev": 4, "l_elbow": 8, "r_sh_plane": 20, "r_sh_elev": 4, "r_elbow": 8,
+}
+
+
+def standing_row(row):
+    """The :data:`STAND` pose on the feet (and with the objects) of keyframe ``row``."""
+    out = np.zeros(len(CHANNELS))
+    keep = [i for i, c in enumerate(CHANNELS) if (_is_planted(c) and c != "hold") or c.startswith(("grip_", "box_"))]
+    out[keep] = row[keep]
+    for name, value in STAND.items():
+        out[channel(name)] = value
+    return out
+
+
+def with_approach(table):
+    """``table`` between a standing first keyframe and a standing last one (``Action.approach``)."""
+    stand = standing_row(table[0])
+    return np.vstack([stand, table, stand])
 
 
 def jitter_table(table, rng, degrees, metres):
@@ -115,8 +146,15 @@ def action_frames(durations, frame_rate):
     return max(int(round(float(np.sum(durations)) * frame_rate)), len(durations))
 
 
-def synthesize(action, table, durations, n_before, n_after, frame_rate, rng):
+def trim_approach(table, durations, tags):
+    """A take without the standing approach and relaxation: first and last keyframes dropped."""
+    return table[1:-1], durations[1:-1], tags[1:-1]
+
+
+def synthesize(table, tags, durations, n_before, n_after, frame_rate, rng):
     """Channel curves and tags of one sequence.
+
+    ``tags`` gives the tag of each keyframe (row of ``table``).
 
     The action starts at frame ``n_before`` (after a held first pose) and its
     last keyframe is frame ``n_before + n_action``, followed by ``n_after``
@@ -136,7 +174,7 @@ def synthesize(action, table, durations, n_before, n_after, frame_rate, rng):
     n_frames = n_before + n_action + 1 + n_after
     t = np.arange(n_frames) / frame_rate
     curves = hermite_keyframes(t_keys, table, t)
-    tags = np.clip(hermite_keyframes(t_keys, action.tags[:, None], t)[:, 0], 0.0, 1.0)
+    tags = np.clip(hermite_keyframes(t_keys, np.asarray(tags, dtype=np.float64)[:, None], t)[:, 0], 0.0, 1.0)
     sway = smooth_noise(rng, n_frames, (len(CHANNELS),), _SWAY_SIGMA_S * frame_rate)
     curves = curves + _per_channel(_SWAY_DEG, _SWAY_M) * sway
     return {c: curves[:, i] for i, c in enumerate(CHANNELS)}, tags

@@ -8,7 +8,8 @@ on either side: ``sh_plane > 0`` brings an arm toward the midline on both.
 * Pelvis and trunk: ``pelvis_turn`` > 0 turns the pelvis to the person's
   right and ``trunk_turn`` the chest further (the shoulder turn is their sum),
   ``pelvis_tilt`` and ``trunk_flex`` > 0 bend forward (the spine's lean is
-  their sum), ``*_side`` > 0 bend toward the right.
+  their sum), ``*_side`` > 0 bend toward the right, ``neck_turn`` > 0 turns
+  the head to the right relative to the chest.
 * Arms: the clavicle (``clav_elev`` up, ``clav_prot`` forward), the shoulder
   as plane of elevation / elevation / axial rotation (``sh_plane`` toward the
   midline, ``sh_elev`` away from hanging, ``sh_rot`` internal rotation, after
@@ -20,9 +21,19 @@ on either side: ``sh_plane > 0`` brings an arm toward the midline on both.
   on the floor.
 * ``pelvis_x`` (to the right) and ``pelvis_back`` move the pelvis over the stance.
 
-A golf grip (``grip=True``) drives the trail arm by inverse kinematics so that
-its hand holds the club just below the lead hand, which keeps the two hands
-together through the swing the way a real grip does.
+Two grips drive arms by inverse kinematics instead of their angles, as far
+as the ``hold`` channel says (0: the arm angles alone, 1: the hand on the
+object), so a performer can reach for the object and let go of it:
+
+* ``grip="club"`` (golf): the trail hand holds the club ``grip_gap`` below the
+  lead hand along the shaft, which keeps the hands together through the swing
+  the way a real grip does. A golfer who swings without a club may keep the
+  hands apart as if holding a bar: ``grip_bar`` (0 to 1) turns the gap from
+  the shaft toward the shoulder line, so the arms swing side by side.
+* ``grip="box"`` (lifting): both hands go to the sides of a box of width
+  ``box_width`` (metres, not scaled: an object) whose handles are ``box_y``
+  above the floor and ``box_z`` in front of the stance centre, on the
+  body's midline.
 """
 
 from __future__ import annotations
@@ -34,7 +45,8 @@ from ._rotations import mirrored, rot_x, rot_y, rot_z, unit
 
 _CENTRAL = (
     "pelvis_turn", "pelvis_tilt", "pelvis_side", "pelvis_x", "pelvis_back",
-    "trunk_flex", "trunk_side", "trunk_turn", "neck_flex", "neck_side",
+    "trunk_flex", "trunk_side", "trunk_turn", "neck_flex", "neck_side", "neck_turn",
+    "hold", "grip_gap", "grip_bar", "box_y", "box_z", "box_width",
 )
 _SIDED = (
     "clav_elev", "clav_prot", "sh_plane", "sh_elev", "sh_rot", "elbow", "wrist_flex", "wrist_dev",
@@ -44,10 +56,12 @@ CHANNELS = _CENTRAL + tuple(f"{s}_{c}" for s in "lr" for c in _SIDED)
 
 # Metre-valued channels, given for the 1.75 m template and scaled per subject.
 LENGTH_CHANNELS = frozenset(
-    ["pelvis_x", "pelvis_back"] + [f"{s}_{c}" for s in "lr" for c in ("foot_x", "foot_z", "foot_y")]
+    ["pelvis_x", "pelvis_back", "grip_gap", "box_y", "box_z"]
+    + [f"{s}_{c}" for s in "lr" for c in ("foot_x", "foot_z", "foot_y")]
 )
+# Channels that neither sway nor get jittered: an object's size and how firmly it is held.
+STILL_CHANNELS = frozenset(["hold", "grip_bar", "box_width"])
 
-_GRIP_GAP = 0.09  # mid-palm to mid-palm along the shaft, lead hand above the trail hand
 _SIDES = (("l", "Left", True), ("r", "Right", False))
 
 
@@ -64,7 +78,7 @@ def _arm_rotations(ch, s, is_left):
     return [_side(R, is_left) for R in (clav, shoulder, elbow, wrist)]
 
 
-def pose(body, ch, grip=False):
+def pose(body, ch, grip=None):
     """Joint positions of ``body`` for every frame of the channel curves.
 
     Parameters
@@ -72,8 +86,9 @@ def pose(body, ch, grip=False):
     body : Body
     ch : dict of str -> ndarray of shape (n,)
         Every name in :data:`CHANNELS`.
-    grip : bool, default=False
-        Right-handed golf grip: the right arm follows the left hand.
+    grip : {"club", "box"} or None, default=None
+        ``"club"``: right-handed golf grip, the right arm follows the left
+        hand; ``"box"``: both hands on the box (see the module docstring).
 
     Returns
     -------
@@ -96,7 +111,7 @@ def pose(body, ch, grip=False):
     )
     R[:, 0] = pelvis
     R[:, _J["ShoulderCenter"]] = np.swapaxes(pelvis, -1, -2) @ thorax
-    R[:, _J["Head"]] = rot_x(-ch["neck_flex"]) @ rot_z(-ch["neck_side"])
+    R[:, _J["Head"]] = rot_y(-ch["neck_turn"]) @ rot_x(-ch["neck_flex"]) @ rot_z(-ch["neck_side"])
     for s, name, is_left in _SIDES:
         bones = (f"Shoulder{name}", f"Elbow{name}", f"Wrist{name}", f"Hand{name}")
         for bone, rot in zip(bones, _arm_rotations(ch, s, is_left)):
@@ -136,24 +151,54 @@ def pose(body, ch, grip=False):
         pos[:, _J[f"Knee{name}"]] = knee
         pos[:, _J[f"Ankle{name}"]] = ankle
         pos[:, _J[f"Foot{name}"]] = ankle + (feet[s] - ankles[s])
-    if grip:
-        _trail_hand_on_grip(body, pos, glob)
+    if grip == "club":
+        _trail_hand_on_grip(body, pos, glob, ch["grip_gap"], ch["grip_bar"], ch["hold"])
+    elif grip == "box":
+        _hands_on_box(body, pos, glob, ch)
+    elif grip is not None:
+        raise ValueError(f"Unknown grip {grip!r}; choose 'club', 'box' or None.")
     return pos
 
 
-def _trail_hand_on_grip(body, pos, glob):
-    """Right arm by IK so that the right hand sits on the shaft below the left hand."""
-    shaft = unit(pos[:, _J["HandLeft"]] - pos[:, _J["WristLeft"]])
-    hand_target = pos[:, _J["HandLeft"]] + _GRIP_GAP * body.scale * shaft
-    l_hand = body.length("HandRight")
-    wrist_target = hand_target - l_hand * shaft
-    # The trail elbow points to the ground (a "flying" elbow is a swing fault)
-    # and a little out and back from the chest.
-    pole = unit(glob[:, _J["ShoulderCenter"]] @ np.array([0.3, -0.3, 0.4]) + np.array([0.0, -1.0, 0.0]))
+def _reach(body, pos, name, hand_target, hand_dir, pole):
+    """One arm by two-bone IK so that its hand joint lands on ``hand_target``, pointing along ``hand_dir``."""
+    l_hand = body.length(f"Hand{name}")
     elbow, wrist = two_bone_ik(
-        pos[:, _J["ShoulderRight"]], wrist_target, body.length("ElbowRight"),
-        body.length("WristRight"), pole,
+        pos[:, _J[f"Shoulder{name}"]], hand_target - l_hand * hand_dir, body.length(f"Elbow{name}"),
+        body.length(f"Wrist{name}"), pole,
     )
-    pos[:, _J["ElbowRight"]] = elbow
-    pos[:, _J["WristRight"]] = wrist
-    pos[:, _J["HandRight"]] = wrist + l_hand * shaft
+    pos[:, _J[f"Elbow{name}"]] = elbow
+    pos[:, _J[f"Wrist{name}"]] = wrist
+    pos[:, _J[f"Hand{name}"]] = wrist + l_hand * hand_dir
+
+
+def _trail_hand_on_grip(body, pos, glob, gap, bar, ch_hold):
+    """Right arm by IK so that the right hand sits ``gap`` from the left hand, on the shaft or beside it."""
+    shaft = unit(pos[:, _J["HandLeft"]] - pos[:, _J["WristLeft"]])
+    across = unit(pos[:, _J["ShoulderRight"]] - pos[:, _J["ShoulderLeft"]])
+    b = bar[:, None]
+    hold = np.clip(ch_hold, 0.0, 1.0)[:, None]
+    on_grip = pos[:, _J["HandLeft"]] + gap[:, None] * unit((1.0 - b) * shaft + b * across)
+    hand_target = (1.0 - hold) * pos[:, _J["HandRight"]] + hold * on_grip
+    # The trail elbow points to the ground (a "flying" elbow is a swing fault)
+    # and a little out and back from the chest; arms side by side point theirs out.
+    pole = unit(glob[:, _J["ShoulderCenter"]] @ np.array([0.3, -0.3, 0.4]) + np.array([0.0, -1.0, 0.0])
+                + b * (glob[:, _J["ShoulderCenter"]] @ np.array([1.0, 0.0, 0.0])))
+    reach_dir = unit(hand_target - pos[:, _J["ShoulderRight"]])
+    _reach(body, pos, "Right", hand_target, unit((1.0 - b) * hold * shaft + (1.0 - (1.0 - b) * hold) * reach_dir),
+           pole)
+
+
+def _hands_on_box(body, pos, glob, ch):
+    """Both arms by IK toward the handles of the box, blended by ``box_hold``."""
+    n = pos.shape[0]
+    hold = np.clip(ch["hold"], 0.0, 1.0)[:, None]
+    for _, name, is_left in _SIDES:
+        sign = -1.0 if is_left else 1.0
+        handle = np.stack([sign * 0.5 * ch["box_width"], ch["box_y"], -ch["box_z"]], axis=-1)
+        target = (1.0 - hold) * pos[:, _J[f"Hand{name}"]] + hold * handle
+        # Palms on the box's sides: the hand continues the line from the shoulder,
+        # the elbow points out and back.
+        direction = unit(target - pos[:, _J[f"Shoulder{name}"]])
+        pole = unit(glob[:, _J["ShoulderCenter"]] @ np.array([sign * 0.6, -0.4, 0.6]) + np.zeros((n, 3)))
+        _reach(body, pos, name, target, direction, pole)

@@ -12,6 +12,7 @@ from .._params import RANDOM_STATE, validate_args
 from ._actions import ACTIONS, check_action
 from ._seeding import seed_sequence
 from ._synthesis import Settings, fit_frame_total, plan_sequences, render
+from ._trackers import TrackerProfile, check_tracker
 
 __all__ = ["load_paper_splits"]
 
@@ -32,9 +33,10 @@ _SEQUENCES_PER_SUBJECT = 4
     "scale": [Interval(Real, 0, 10, closed="right")],
     "action": [StrOptions(set(ACTIONS))],
     "subjects": [StrOptions({"disjoint", "shared"})],
+    "tracker": [str, TrackerProfile],
     "random_state": RANDOM_STATE,
 })
-def load_paper_splits(*, scale=1.0, action="golf", subjects="disjoint", random_state=0):
+def load_paper_splits(*, scale=1.0, action="golf", subjects="disjoint", tracker="kinect-sdk-v1", random_state=0):
     """Generated stand-ins for the paper's correction and tagging data sets.
 
     The paper's data (Kinect skeletons with motion capture) is not public;
@@ -45,7 +47,9 @@ def load_paper_splits(*, scale=1.0, action="golf", subjects="disjoint", random_s
     * tagging (Sec. 4.2): 185 sequences, 15,912 frames; 37 training
       sequences with 3,066 frames, 148 test sequences with 12,846 frames.
 
-    Frame counts match exactly: each part's swings keep their drawn tempo and
+    Every take runs from the first pose (address) to the last (finish), as
+    the paper's sequences do (no standing approach, ``from_standing=0`` in
+    :func:`make_swings` terms). Frame counts match exactly: each part's swings keep their drawn tempo and
     the held address and finish poses are stretched or shortened together to
     reach the part's total. Splits are by sequence, and by subject: every
     performer does four takes (from different positions) and appears in one
@@ -66,6 +70,8 @@ def load_paper_splits(*, scale=1.0, action="golf", subjects="disjoint", random_s
         at random between training and test, so test golfers have training
         swings too — likely closer to the paper's data, whose split is by
         sequence only.
+    tracker : {"kinect-sdk-v1", "msr-action3d"} or TrackerProfile, default="kinect-sdk-v1"
+        The tracker the input rows imitate (see :func:`simulate_kinect`).
     random_state : int, RandomState instance, Generator or None, default=0
 
     Returns
@@ -90,8 +96,9 @@ def load_paper_splits(*, scale=1.0, action="golf", subjects="disjoint", random_s
     set()
     """
     act = check_action(action)
+    profile = check_tracker(tracker)
     seed = seed_sequence(random_state)
-    out = Bunch(frame_rate=Settings.frame_rate, action=action, subjects=subjects)
+    out = Bunch(frame_rate=Settings.frame_rate, action=action, subjects=subjects, tracker=profile.name)
     next_subject, next_group = 0, 0
     lines = []
     for (part, spec), part_seed in zip(PAPER_PROTOCOL.items(), seed.spawn(len(PAPER_PROTOCOL))):
@@ -108,7 +115,7 @@ def load_paper_splits(*, scale=1.0, action="golf", subjects="disjoint", random_s
                 n = sizes[subset][0]
                 n_subjects = -(-n // _SEQUENCES_PER_SUBJECT)
                 settings = Settings(n_subjects=n_subjects, hold_before=spec["hold_before"],
-                                    hold_after=spec["hold_after"])
+                                    hold_after=spec["hold_after"], from_standing=0.0)
                 drawn[subset] = plan_sequences(act, n, settings, ss, first_subject=next_subject)
                 next_subject += n_subjects
         else:
@@ -125,7 +132,7 @@ def load_paper_splits(*, scale=1.0, action="golf", subjects="disjoint", random_s
         for subset in ("train", "test"):
             n, total = sizes[subset]
             plans = fit_frame_total(drawn[subset], total, Settings.frame_rate)
-            data = render(act, plans, Settings.frame_rate, first_group=next_group)
+            data = render(act, plans, Settings.frame_rate, profile, first_group=next_group)
             next_group += n
             for key in ("X", "y", "tags", "groups", "subject", "view_angle"):
                 bunch[f"{key}_{subset}"] = data[key]
@@ -133,7 +140,8 @@ def load_paper_splits(*, scale=1.0, action="golf", subjects="disjoint", random_s
                          f"{len(set(data['subject']))} subjects")
         out[part] = bunch
     out["DESCR"] = (
-        f"Paper-protocol splits of generated {action} data (Shen et al. 2012, Sec. 4), scale {scale}.\n"
+        f"Paper-protocol splits of generated {action} data (Shen et al. 2012, Sec. 4), scale {scale}, "
+        f"tracker {profile.name}.\n"
         + "\n".join(lines)
     )
     return out

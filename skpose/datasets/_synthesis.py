@@ -17,7 +17,7 @@ from sklearn.utils import Bunch
 
 from .._skeleton import KINECT20
 from .._validation import flatten_skeleton
-from ._keyframes import action_frames, synthesize
+from ._keyframes import action_frames, synthesize, trim_approach
 from ._body import Body, sample_body
 from ._camera import Camera, sample_camera
 from ._kinect import track
@@ -43,6 +43,7 @@ class Settings:
     camera_height_range: tuple = (0.7, 1.3)
     height_range: tuple = (1.50, 1.95)
     frame_rate: float = 30.0
+    from_standing: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -53,12 +54,14 @@ class SequencePlan:
     body: Body
     left_handed: bool
     table: np.ndarray
+    tags: np.ndarray
     durations: np.ndarray
     n_before: int
     n_after: int
     camera: Camera
     motion_seed: np.random.SeedSequence
     tracker_seed: np.random.SeedSequence
+    person_seed: np.random.SeedSequence
 
     def n_action(self, frame_rate):
         return action_frames(self.durations, frame_rate)
@@ -88,6 +91,8 @@ def plan_sequences(action, n_sequences, settings, seed, first_subject=0):
             "table": action.vary(action.table, rng, 1.0),
             "tempo": action.sample_tempo(rng),
             "left": s in lefties,
+            # How the tracker sees this person, the same in all their takes.
+            "person_seed": np.random.SeedSequence(ss.entropy, spawn_key=ss.spawn_key + (0,)),
         })
     block = np.diff(np.linspace(0, n_sequences, n_subjects + 1).round()).astype(int)
     owner = np.repeat(np.arange(n_subjects), block)
@@ -100,18 +105,25 @@ def plan_sequences(action, n_sequences, settings, seed, first_subject=0):
             rng, subject["body"].height, settings.view_range, settings.distance_range,
             settings.camera_height_range,
         )
+        # Another take by the same golfer: a third of a new golfer's variation.
+        table = action.vary(subject["table"], rng, 0.35)
+        durations = action.sample_durations(rng, subject["tempo"])
+        tags = action.tags
+        if action.approach and not rng.uniform() < settings.from_standing:
+            table, durations, tags = trim_approach(table, durations, tags)
         plans.append(SequencePlan(
             subject=first_subject + int(owner[i]),
             body=subject["body"],
             left_handed=subject["left"],
-            # Another take by the same golfer: a third of a new golfer's variation.
-            table=action.vary(subject["table"], rng, 0.35),
-            durations=action.sample_durations(rng, subject["tempo"]),
+            table=table,
+            tags=tags,
+            durations=durations,
             n_before=_draw_hold(rng, settings.hold_before, settings.frame_rate),
             n_after=_draw_hold(rng, settings.hold_after, settings.frame_rate),
             camera=camera,
             motion_seed=motion_seed,
             tracker_seed=tracker_seed,
+            person_seed=subject["person_seed"],
         ))
     return plans
 
@@ -143,12 +155,15 @@ def _mirror(positions):
     return out
 
 
-def render(action, plans, frame_rate, first_group=0):
-    """Ground truth and simulated tracker output of planned sequences, as a Bunch."""
+def render(action, plans, frame_rate, tracker, first_group=0):
+    """Ground truth and simulated tracker output of planned sequences, as a Bunch.
+
+    ``tracker`` is a :class:`~._trackers.TrackerProfile`.
+    """
     world, tags, groups, frame_idx = [], [], [], []
     for g, plan in enumerate(plans):
         channels, tag = synthesize(
-            action, plan.table, plan.durations, plan.n_before, plan.n_after, frame_rate,
+            plan.table, plan.tags, plan.durations, plan.n_before, plan.n_after, frame_rate,
             np.random.default_rng(plan.motion_seed),
         )
         gt = pose(plan.body, channels, grip=action.grip)
@@ -163,7 +178,7 @@ def render(action, plans, frame_rate, first_group=0):
     floors = [p.camera.floor for p in plans]
     X = track(
         sensor, np.array([f[0] for f in floors]), np.array([f[1] for f in floors]), sequences,
-        frame_rate, [p.tracker_seed for p in plans],
+        frame_rate, [p.tracker_seed for p in plans], tracker, [p.person_seed for p in plans],
     )
     per_row = lambda values: np.repeat(np.asarray(values), lengths)  # noqa: E731
     return Bunch(

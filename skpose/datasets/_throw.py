@@ -98,5 +98,5 @@ THROW = Action(
     sample_durations=sample_durations,
     sample_tempo=sample_tempo,
     vary=vary,
-    grip=False,
+    grip=None,
 )
