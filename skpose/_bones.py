@@ -2,9 +2,9 @@
 
 Corrected (or tracked) skeletons are estimated joint by joint, so their bones
 stretch and shrink from frame to frame, which no body does. :func:`project_to_lengths`
-puts every bone of a frame at a given length, keeping its direction: it walks
-the kinematic tree from the root and places each joint at its parent's new
-position plus the bone's direction times the length. :class:`RunningLengths`
+puts every bone of a frame at a given length: it walks the kinematic tree from
+the root and places each joint at that length from its parent's new position,
+toward the joint's own estimate. :class:`RunningLengths`
 estimates a person's lengths causally, as the running mean of the lengths
 seen so far in the sequence, so a live stream can use it.
 
@@ -19,7 +19,10 @@ import numpy as np
 from ._reduce import row_sum
 from ._skeleton import get_skeleton
 
-__all__ = ["bone_lengths", "project_to_lengths", "RunningLengths"]
+__all__ = ["bone_lengths", "project_to_lengths", "RunningLengths", "length_keeper"]
+
+# Bones shorter than this carry no direction (coincident joints, float noise).
+_TINY = np.finfo(np.float64).tiny / np.finfo(np.float64).eps
 
 
 def _bone_vectors(positions, sk):
@@ -44,7 +47,12 @@ def bone_lengths(positions, skeleton):
 
 
 def project_to_lengths(positions, lengths, skeleton):
-    """Each frame with its bones set to ``lengths``, directions kept, from the root down.
+    """Each frame with its bones set to ``lengths``, walking the tree from the root.
+
+    Each joint is placed at its parent's new position plus the target length
+    along the direction from there to the joint's own estimate, so a joint
+    moves only as much as its bone's length change and its parent's move
+    require.
 
     Parameters
     ----------
@@ -56,8 +64,8 @@ def project_to_lengths(positions, lengths, skeleton):
     Returns
     -------
     projected : ndarray of shape (n, J, 3)
-        The root stays where it is; a bone of zero length takes the
-        template's direction.
+        The root stays where it is; a joint on its parent's new position
+        takes the template's direction.
 
     Examples
     --------
@@ -73,21 +81,19 @@ def project_to_lengths(positions, lengths, skeleton):
     sk = get_skeleton(skeleton)
     pos = np.asarray(positions, dtype=np.float64)
     target = np.broadcast_to(np.asarray(lengths, dtype=np.float64), (pos.shape[0], sk.n_bones))
-    vec = _bone_vectors(pos, sk)
-    norm = np.sqrt(row_sum(vec * vec))
     template = sk.template[sk.bones] - sk.template[sk.parent_index[sk.bones]]
-    tiny = np.finfo(np.float64).tiny / np.finfo(np.float64).eps
-    safe = norm > tiny
-    unit = np.where(
-        safe[..., None],
-        vec / np.where(safe, norm, 1.0)[..., None],
-        template / np.maximum(sk.template_bone_lengths, tiny)[:, None],
-    )
+    template = template / np.maximum(sk.template_bone_lengths, _TINY)[:, None]
     out = np.empty_like(pos)
     out[:, 0] = pos[:, 0]
     parents = sk.parent_index
     for k, j in enumerate(sk.bones):
-        out[:, j] = out[:, parents[j]] + target[:, k, None] * unit[:, k]
+        # From the parent's new place toward the joint's own estimate: the joint
+        # moves no further than the length change (and its parent's move) asks.
+        vec = pos[:, j] - out[:, parents[j]]
+        norm = np.sqrt(row_sum(vec * vec))
+        safe = norm > _TINY
+        unit = np.where(safe[:, None], vec / np.where(safe, norm, 1.0)[:, None], template[k])
+        out[:, j] = out[:, parents[j]] + target[:, k, None] * unit
     return out
 
 
@@ -132,3 +138,36 @@ class RunningLengths:
 
     def _project(self, positions, total, count):
         return project_to_lengths(positions, total / count, self.skeleton), (total, count)
+
+    def update(self, rows, state=None):
+        """Flat skeleton rows ``(n, 3 J)`` of one frame per sequence -> ``(rows, state)``.
+
+        ``state=None`` starts the sequences; the state is a tuple of arrays
+        with one row per sequence, as :mod:`skpose._causal` carries it.
+        """
+        positions = rows.reshape(len(rows), self.skeleton.n_joints, 3)
+        out, state = self.start(positions) if state is None else self.next(positions, state)
+        return out.reshape(rows.shape), state
+
+    def project_sequence(self, rows):
+        """A whole sequence's flat rows onto its mean bone lengths (for offline use)."""
+        positions = rows.reshape(len(rows), self.skeleton.n_joints, 3)
+        mean = bone_lengths(positions, self.skeleton).mean(axis=0)
+        return project_to_lengths(positions, mean, self.skeleton).reshape(rows.shape)
+
+
+def length_keeper(option, n_outputs, skeleton):
+    """The :class:`RunningLengths` for ``bone_lengths=option`` of a model with ``n_outputs`` outputs.
+
+    ``"free"`` gives None (outputs untouched); ``"sequence"`` needs skeleton
+    rows (``3 J`` outputs) and raises a ValueError otherwise.
+    """
+    if option == "free":
+        return None
+    sk = get_skeleton(skeleton)
+    if n_outputs != sk.n_position_columns:
+        raise ValueError(
+            f"bone_lengths={option!r} needs skeleton outputs ({sk.n_position_columns} columns for "
+            f"{sk.name!r}), got {n_outputs}; use bone_lengths='free' for tags and other targets."
+        )
+    return RunningLengths(sk)

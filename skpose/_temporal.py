@@ -16,6 +16,7 @@ from sklearn.utils.metadata_routing import (
 )
 from sklearn.utils.validation import has_fit_parameter, validate_data
 
+from ._bones import length_keeper
 from ._candidates import candidate_source
 from ._causal import SequenceModelMixin, run_causal
 from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smooth_offline
@@ -78,6 +79,16 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         Convergence threshold of the minimiser, relative to :math:`\\sigma_i`.
     max_iter : int, default=200
         Iteration cap of the minimiser, per start.
+    bone_lengths : {"free", "sequence"}, default="free"
+        ``"sequence"`` keeps each person's bones at one length through a
+        sequence, as a body's are: every corrected frame is projected onto
+        the running mean of the bone lengths corrected so far (causal, so
+        the stream does the same), walking the tree from the root and keeping
+        each bone's direction (:mod:`skpose._bones`); the offline mode
+        projects onto the whole sequence's mean lengths. Skeleton outputs
+        only. Measured on held-out generated sequences it changes the msJE
+        little (see the simulator documentation), and on real recordings it
+        keeps the output's bones as steady as the tracker's.
 
     Attributes
     ----------
@@ -119,10 +130,12 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         "mode": [StrOptions({"causal", "offline"})],
         "tol": [Interval(Real, 0, None, closed="neither")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
+        "bone_lengths": [StrOptions({"free", "sequence"})],
     }
 
     def __init__(
-        self, estimator=None, *, alpha=0.5, bandwidth="auto", bounds=None, mode="causal", tol=1e-6, max_iter=200
+        self, estimator=None, *, alpha=0.5, bandwidth="auto", bounds=None, mode="causal", tol=1e-6, max_iter=200,
+        bone_lengths="free",
     ):
         self.estimator = estimator
         self.alpha = alpha
@@ -131,6 +144,7 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         self.mode = mode
         self.tol = tol
         self.max_iter = max_iter
+        self.bone_lengths = bone_lengths
 
     def _base(self):
         return default_estimator(self.estimator)
@@ -181,6 +195,7 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         self.estimator_.fit(X, y, **params)
         self._single_output = y.ndim == 1
         self.n_outputs_ = 1 if y.ndim == 1 else y.shape[1]
+        self._keeper = length_keeper(self.bone_lengths, self.n_outputs_, self._score_skeleton() or "kinect20")
         self._source = candidate_source(self.estimator_)
         if self.bandwidth == "auto":
             self.bandwidth_ = self._auto_bandwidth(X, y, groups, params)
@@ -250,13 +265,19 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         return C, self._inv_s2(scale)
 
     def _start(self, inputs):
-        y = self._first(inputs[0])
-        return y, (y,)
+        return self._kept(self._first(inputs[0]), None)
 
     def _next(self, inputs, state):
         C, inv_s2 = inputs
         y = minimize_frames(C, inv_s2, state[0], float(self.alpha), self._bounds(), float(self.tol), int(self.max_iter))
-        return y, (y,)
+        return self._kept(y, state[1:])
+
+    def _kept(self, y, lengths):
+        """The output and the state: y, then the running bone lengths when they are held."""
+        if self._keeper is None:
+            return y, (y,)
+        y, lengths = self._keeper.update(y, lengths or None)
+        return y, (y,) + lengths
 
     def _run(self, inputs, groups):
         seqs = sequence_indices(groups)
@@ -268,6 +289,8 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
                     C[rows], inv_s2[rows], float(self.alpha), out[rows], self._bounds(),
                     float(self.tol), int(self.max_iter),
                 )
+                if self._keeper is not None:
+                    out[rows] = self._keeper.project_sequence(out[rows])
         return out
 
     def sequence_energy(self, X, y, groups=None):

@@ -15,7 +15,7 @@ J = KINECT20.index
 
 @pytest.fixture(scope="module")
 def golf():
-    return make_swings(16, random_state=7)
+    return make_swings(16, from_standing=0.0, random_state=7)
 
 
 @pytest.fixture(scope="module")
@@ -126,7 +126,29 @@ def test_tags_rise_monotonically_from_address_to_finish(golf):
         assert np.all(np.diff(tags) >= 0)
         assert np.all((tags >= 0) & (tags <= 1))
     assert golf.keyframes["front swing"] == pytest.approx(0.95)
-    assert list(golf.keyframes) == ["address", "takeaway", "top", "downswing", "impact", "front swing", "finish"]
+    assert list(golf.keyframes) == [
+        "stand", "address", "takeaway", "top", "downswing", "impact", "front swing", "finish", "relax"
+    ]
+
+
+def test_takes_from_standing_start_and_end_upright():
+    data = make_swings(6, from_standing=1.0, hold_before=0.3, hold_after=0.3, random_state=4)
+    for g, rows in _sequences(data):
+        W = _world(data, g, rows)
+        for k in (0, -1):  # arms hanging beside the thighs, trunk upright, tags 0 and 1
+            hands = W[k, [J("HandLeft"), J("HandRight")]]
+            assert np.all(hands[:, 1] < W[k, J("HipCenter"), 1] - 0.1)
+            trunk = W[k, J("ShoulderCenter")] - W[k, J("HipCenter")]
+            assert trunk[1] > 0.95 * np.linalg.norm(trunk)
+        assert data.tags[rows][0] == 0.0 and data.tags[rows][-1] == 1.0
+    # Without the approach a take starts at the address: the trunk leans over the ball.
+    address = make_swings(3, from_standing=0.0, hold_before=0.3, hold_after=0.3, random_state=4)
+    leans = []
+    for g, rows in _sequences(address):
+        W = _world(address, g, rows)
+        trunk = W[0, J("ShoulderCenter")] - W[0, J("HipCenter")]
+        leans.append(np.degrees(np.arccos(trunk[1] / np.linalg.norm(trunk))))
+    assert min(leans) > 8
 
 
 def test_poses_match_their_tags(golf):
@@ -139,22 +161,22 @@ def test_poses_match_their_tags(golf):
         at = {tag: np.searchsorted(rows, _frame_at_tag(golf, rows, tag)) for tag in (0.0, 0.5, 0.95)}
         k = at[0.0]
         assert hands[k, 1] < hip[k, 1] - 0.1 and hands[k, 2] < hip[k, 2]
-        k = at[0.5]
-        assert hands[k, 1] > chest[k, 1] - 0.1 and side * (hands[k, 0] - hip[k, 0]) > 0.1
+        k = at[0.5]  # a half swing lifts the hands to the hips' height, a full one over the shoulder
+        assert hands[k, 1] > hands[at[0.0], 1] + 0.2 and side * (hands[k, 0] - hip[k, 0]) > 0.1
         k = at[0.95]
-        assert side * (hands[k, 0] - hip[k, 0]) < -0.2 and hands[k, 1] > hip[k, 1] + 0.2
-        k = len(rows) - 1
+        assert side * (hands[k, 0] - hip[k, 0]) < -0.2 and hands[k, 1] > hands[at[0.0], 1] + 0.05
+        k = len(rows) - 1  # the held finish (no relaxation in this fixture)
         assert hands[k, 1] > chest[k, 1]
 
 
 def test_swing_tempo_and_holds():
-    data = make_swings(12, hold_before=1.0, hold_after=0.5, random_state=2)
+    data = make_swings(12, hold_before=1.0, hold_after=0.5, from_standing=0.0, random_state=2)
     for g, rows in _sequences(data):
         tags = data.tags[rows]
         assert np.sum(tags == 0.0) == 31  # 1 s of address plus the address keyframe itself
         assert abs(np.sum(tags == 1.0) - 16) <= 1
         swing = np.sum((tags > 0) & (tags < 1)) + 1
-        assert 1.5 * 30 * 0.9 <= swing <= 3.0 * 30 * 1.1
+        assert 1.0 * 30 * 0.9 <= swing <= 3.0 * 30 * 1.1
         backswing = np.sum((tags > 0) & (tags < 0.5))
         downswing = np.sum((tags >= 0.5) & (tags < 0.8))
         assert 2.0 <= backswing / downswing <= 4.5
@@ -263,6 +285,9 @@ def test_throw_action(throw):
         ({"view_range": (-200.0, 0.0)}, ValueError, "view_range"),
         ({"distance_range": "far"}, TypeError, "distance_range"),
         ({"frame_rate": 0}, ValueError, "frame_rate"),
+        ({"from_standing": 2.0}, ValueError, "from_standing"),
+        ({"tracker": "kinect-v9"}, ValueError, "kinect-sdk-v1.*msr-action3d"),
+        ({"tracker": 3}, TypeError, "tracker"),
     ],
 )
 def test_make_swings_rejects_bad_input(kwargs, error, match):
@@ -310,6 +335,8 @@ def test_paper_splits_reject_bad_input():
         load_paper_splits(scale=0)
     with pytest.raises(ValueError, match="frisbee"):
         load_paper_splits(action="frisbee", scale=0.05)
+    with pytest.raises(ValueError, match="msr-action3d"):
+        load_paper_splits(tracker="msr", scale=0.05)
 
 
 def test_paper_splits_of_throws():
