@@ -163,7 +163,7 @@ def _person(seed, profile):
     rng = np.random.default_rng(seed)
     J = KINECT20.n_joints
     return {
-        "offsets": profile.person_spread * rng.standard_normal((J, 3)),
+        "offsets": profile.person_table[:, None] * rng.standard_normal((J, 3)),
         "limb_offsets": profile.limb_spread * rng.standard_normal(J) * ~_TRUNK_JOINT,
     }
 
@@ -262,6 +262,7 @@ def track(P, floor_normal, floor_offset, sequences, frame_rate, seeds, profile, 
     if profile.rigid_girdles:
         for anchor, joints in _GIRDLES:
             est[:, joints] = est[:, [anchor]] + systematic[:, joints] - systematic[:, [anchor]]
+    outside = _clamp_to_view(est, P)
     if np.any(profile.held_table > 0):
         for rows in sequences:
             est[rows] = _hold_bones(est[rows], profile.held_table)
@@ -270,7 +271,6 @@ def track(P, floor_normal, floor_offset, sequences, frame_rate, seeds, profile, 
     # between tracked and inferred around the blocking threshold.
     inferred = (depth > 0) & (depth + _FLICKER * row("flicker") > BLOCKED)
     inferred[:, _FEET] |= on_floor
-    outside = _clamp_to_view(est, P)
     if profile.confidence == "graded":
         level = profile.confidence_table[:, 0] + profile.confidence_table[:, 1] * row("level")
         conf = np.clip(level - _GRADED_OCCLUSION * strength, 0.0, 1.0)

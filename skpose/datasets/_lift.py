@@ -54,7 +54,7 @@ _STOOP = (
     }),
     ("hold", 1.0, {
         "pelvis_tilt": 4, "trunk_flex": -2, "neck_flex": 5, "pelvis_back": 0.0,
-        "l_knee": 5, "r_knee": 5, "box_y": 0.92, "box_z": 0.30,
+        "l_knee": 5, "r_knee": 5, "box_y": 0.95, "box_z": 0.28,
     }),
 )
 
@@ -76,6 +76,9 @@ SQUAT = build_table(_STAND, [{**k[2], **_SQUAT_CHANGES.get(k[0], {})} for k in _
 
 # Arm channels: what the arms do before the hands reach the box (the box holds them after).
 _ARMS = [channel(f"{s}_{c}") for s in "lr" for c in ("sh_plane", "sh_elev", "elbow")]
+_ASYMMETRIC = [channel(c) for c in (
+    "pelvis_turn", "pelvis_side", "pelvis_x", "trunk_side", "trunk_turn", "neck_side", "neck_turn",
+)]
 
 
 def sample_tempo(rng):
@@ -105,7 +108,8 @@ def vary(table, rng, amount=1.0):
     t[:3, channel("box_y")] += amount * rng.uniform(-0.04, 0.04)  # the box waits on the floor
     t[-1, channel("box_y")] += amount * rng.uniform(-0.08, 0.05)
     t = jitter_table(t, rng, degrees=3.0 * amount, metres=0.0)
-    # Arms symmetric: the right arm mirrors the left (a symmetric lift).
+    # A symmetric lift: no turn or side bend, the right arm mirroring the left.
+    t[:, _ASYMMETRIC] = 0.0
     t[:, _ARMS[3:]] = t[:, _ARMS[:3]]
     return t
 

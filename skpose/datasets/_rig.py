@@ -190,15 +190,32 @@ def _trail_hand_on_grip(body, pos, glob, gap, bar, ch_hold):
 
 
 def _hands_on_box(body, pos, glob, ch):
-    """Both arms by IK toward the handles of the box, blended by ``box_hold``."""
+    """Both arms by IK toward the handles of the box, blended by ``hold``.
+
+    A box out of reach of either hand (short arms, a deep box) is held where
+    both hands reach it: it is moved toward the shoulders until they do, so
+    the hands stay on it, symmetric about the midline, at one height.
+    """
     n = pos.shape[0]
     hold = np.clip(ch["hold"], 0.0, 1.0)[:, None]
+    centre = np.stack([np.zeros(n), ch["box_y"], -ch["box_z"]], axis=-1)
+    half = np.stack([0.5 * ch["box_width"], np.zeros(n), np.zeros(n)], axis=-1)
+    reach = {name: body.length(f"Elbow{name}") + body.length(f"Wrist{name}") + body.length(f"Hand{name}")
+             for _, name, _ in _SIDES}
+    mid = 0.5 * (pos[:, _J["ShoulderLeft"]] + pos[:, _J["ShoulderRight"]])
+    for _ in range(4):
+        deficit = np.zeros(n)
+        for _, name, is_left in _SIDES:
+            handle = centre + (-half if is_left else half)
+            far = np.linalg.norm(handle - pos[:, _J[f"Shoulder{name}"]], axis=-1) - 0.995 * reach[name]
+            deficit = np.maximum(deficit, far)
+        centre = centre + (np.maximum(deficit, 0.0) * (1.0 + 1e-3))[:, None] * unit(mid - centre)
     for _, name, is_left in _SIDES:
-        sign = -1.0 if is_left else 1.0
-        handle = np.stack([sign * 0.5 * ch["box_width"], ch["box_y"], -ch["box_z"]], axis=-1)
+        handle = centre + (-half if is_left else half)
         target = (1.0 - hold) * pos[:, _J[f"Hand{name}"]] + hold * handle
         # Palms on the box's sides: the hand continues the line from the shoulder,
         # the elbow points out and back.
+        sign = -1.0 if is_left else 1.0
         direction = unit(target - pos[:, _J[f"Shoulder{name}"]])
         pole = unit(glob[:, _J["ShoulderCenter"]] @ np.array([sign * 0.6, -0.4, 0.6]) + np.zeros((n, 3)))
         _reach(body, pos, name, target, direction, pole)

@@ -74,9 +74,9 @@ class TrackerProfile:
         the floor behind them).
     hand_reach : float
         Along the forearm into each hand joint.
-    person_spread : float
-        Per-person random shift of each trunk joint (per axis, trunk frame):
-        the same person is tracked the same way in every take.
+    person_spread : dict
+        ``{joint: metres}``: per-person random shift of each joint (per axis,
+        trunk frame): the same person is tracked the same way in every take.
     limb_spread : float
         Per-person random lengthening of each limb bone, along the bone.
     wander : dict
@@ -130,7 +130,7 @@ class TrackerProfile:
     offsets: dict
     depth_bias: dict = field(default_factory=dict)
     hand_reach: float = 0.02
-    person_spread: float = 0.015
+    person_spread: dict = field(default_factory=dict)
     limb_spread: float = 0.015
     wander: dict = field(default_factory=dict)
     wander_sigma_s: float = 0.5
@@ -159,6 +159,7 @@ class TrackerProfile:
             "offset_table": np.stack([sided(self.offsets.get(f, {}), width=3) for f in FRAMES]),
             "depth_bias_table": sided(self.depth_bias),
             "wander_table": sided(self.wander),
+            "person_table": sided(self.person_spread),
             "jitter_table": sided(self.jitter),
             "held_table": _bones(self.held_bones),
             "confidence_table": sided(self.confidence_level, width=2) if self.confidence_level else
@@ -194,7 +195,7 @@ KINECT_SDK_V1 = TrackerProfile(
         "thorax": {
             "ShoulderCenter": (0.0, 0.013, -0.015),
             "Head": (0.0, 0.02, -0.075),
-            "Shoulder*": (-0.012, -0.04, 0.0),
+            "Shoulder*": (0.0, -0.045, 0.0),
         },
         "floor": {
             "Ankle*": (0.0, 0.045, 0.0),
@@ -210,7 +211,12 @@ KINECT_SDK_V1 = TrackerProfile(
             "Shoulder*": 0.015, "Elbow*": 0.025, "Wrist*": 0.025, "Hand*": 0.03,
             "Hip*": 0.012, "Knee*": 0.022, "Ankle*": 0.022, "Foot*": 0.015},
     wander_sigma_s=0.6,
-    person_spread=0.02,
+    # People differ most in where their limb joints are found; the trunk joints'
+    # placement varies little between the UTKinect subjects (hip centre height
+    # 6.4-7.6 cm above the hips over the 20 files).
+    person_spread={"HipCenter": 0.006, "Spine": 0.006, "ShoulderCenter": 0.008, "Head": 0.01,
+                   "Shoulder*": 0.01, "Elbow*": 0.02, "Wrist*": 0.02, "Hand*": 0.025,
+                   "Hip*": 0.006, "Knee*": 0.02, "Ankle*": 0.02, "Foot*": 0.02},
 )
 
 MSR_ACTION3D = TrackerProfile(
@@ -243,6 +249,9 @@ MSR_ACTION3D = TrackerProfile(
         "Elbow*": 0.9, "Wrist*": 0.9, "Knee*": 0.85,
     },
     rigid_girdles=True,
+    # Its body model is fitted per person: hip widths of 28-44 cm between the five golfers.
+    person_spread={"HipCenter": 0.01, "Spine": 0.015, "ShoulderCenter": 0.01, "Head": 0.015,
+                   "Shoulder*": 0.01, "Hip*": 0.025},
     confidence="graded",
     # Fitted to the share of exact 0s and 1s per joint in the a19 golf files (left and
     # right pooled): the derived trunk joints and the feet are almost always 0, the

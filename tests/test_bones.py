@@ -1,0 +1,115 @@
+"""Held bone lengths: the projection, the causal estimate, and TemporalSmoother(bone_lengths=...)."""
+
+import numpy as np
+import pytest
+from sklearn.ensemble import RandomForestRegressor
+from sklearn.pipeline import make_pipeline
+
+from helpers import toy_skeletons
+from skpose import KINECT20, OffsetForestRegressor, SkeletonNormalizer, TemporalSmoother
+from skpose._bones import RunningLengths, bone_lengths, length_keeper, project_to_lengths
+from skpose.metrics import bone_length_cv
+
+X, Y, TAGS, G = toy_skeletons(n_frames=25, n_sequences=4, random_state=12)
+
+
+def _noisy(n=6, seed=0):
+    rng = np.random.default_rng(seed)
+    return KINECT20.template + 0.03 * rng.standard_normal((n, 20, 3))
+
+
+def test_projection_sets_every_length_exactly_and_keeps_the_root():
+    frames = _noisy()
+    target = np.linspace(0.05, 0.5, KINECT20.n_bones)
+    out = project_to_lengths(frames, target, KINECT20)
+    np.testing.assert_allclose(bone_lengths(out, KINECT20), np.broadcast_to(target, (6, 19)), rtol=1e-12)
+    np.testing.assert_array_equal(out[:, 0], frames[:, 0])
+    # Lengths already right: nothing moves.
+    same = project_to_lengths(frames, bone_lengths(frames, KINECT20), KINECT20)
+    np.testing.assert_allclose(same, frames, atol=1e-12)
+
+
+def test_projection_moves_a_joint_toward_its_own_estimate():
+    frames = _noisy(1)
+    lengths = bone_lengths(frames, KINECT20)[0]
+    wrist = KINECT20.index("WristLeft")
+    k = list(KINECT20.bones).index(wrist)
+    longer = lengths.copy()
+    longer[k] += 0.1
+    out = project_to_lengths(frames, longer, KINECT20)[0]
+    # Only the forearm's end and the hand below it move, by the length change, along the forearm.
+    moved = np.linalg.norm(out - frames[0], axis=-1) > 1e-12
+    assert set(np.flatnonzero(moved)) == {wrist, KINECT20.index("HandLeft")}
+    step = out[wrist] - frames[0, wrist]
+    forearm = frames[0, wrist] - frames[0, KINECT20.index("ElbowLeft")]
+    assert np.linalg.norm(step) == pytest.approx(0.1)
+    assert np.dot(step, forearm) / (np.linalg.norm(step) * np.linalg.norm(forearm)) == pytest.approx(1.0)
+
+
+def test_a_joint_on_its_parent_takes_the_template_direction():
+    frames = KINECT20.template[None].copy()
+    frames[0, KINECT20.index("HandLeft")] = frames[0, KINECT20.index("WristLeft")]
+    out = project_to_lengths(frames, KINECT20.template_bone_lengths, KINECT20)
+    np.testing.assert_allclose(out[0], KINECT20.template, atol=1e-12)
+
+
+def test_running_lengths_are_the_mean_so_far():
+    frames = _noisy(5, seed=3)
+    keep = RunningLengths(KINECT20)
+    out, state = keep.start(frames[:1])
+    outputs = [out]
+    for t in range(1, 5):
+        out, state = keep.next(frames[t:t + 1], state)
+        outputs.append(out)
+    raw = bone_lengths(frames, KINECT20)
+    for t, out in enumerate(outputs):
+        np.testing.assert_allclose(bone_lengths(out, KINECT20)[0], raw[: t + 1].mean(axis=0), rtol=1e-12)
+    assert state[1][0, 0] == 5.0
+
+
+def test_keeper_needs_skeleton_outputs():
+    assert length_keeper("free", 1, "kinect20") is None
+    assert isinstance(length_keeper("sequence", 60, "kinect20"), RunningLengths)
+    with pytest.raises(ValueError, match="bone_lengths='sequence' needs skeleton outputs"):
+        length_keeper("sequence", 1, "kinect20")
+
+
+@pytest.fixture(scope="module")
+def held():
+    forest = OffsetForestRegressor(n_estimators=6, random_state=0)
+    return TemporalSmoother(forest, bandwidth=0.3, bone_lengths="sequence").fit(X, Y, groups=G)
+
+
+def test_smoother_output_keeps_the_running_lengths(held):
+    free = TemporalSmoother(OffsetForestRegressor(n_estimators=6, random_state=0), bandwidth=0.3).fit(X, Y, groups=G)
+    out = held.predict(X, groups=G)
+    assert bone_length_cv(out, G) < 0.5 * bone_length_cv(free.predict(X, groups=G), G)
+    rows = np.flatnonzero(G == G[0])
+    lengths = bone_lengths(out[rows].reshape(-1, 20, 3), KINECT20)
+    # Frame t has the mean of the raw corrected lengths up to t: the last two differ by
+    # one frame's share of the running mean only.
+    assert np.max(np.abs(lengths[-1] - lengths[-2])) < 0.1 * lengths[-1].max()
+
+
+def test_smoother_stream_equals_predict_with_held_bones(held):
+    batch = held.predict(X, groups=G)
+    for g in np.unique(G)[:2]:
+        rows = np.flatnonzero(G == g)
+        live = held.stream()
+        streamed = np.array([live.update(x) for x in X[rows]])
+        assert np.array_equal(streamed, batch[rows])
+
+
+def test_offline_mode_holds_one_length_per_sequence():
+    model = TemporalSmoother(OffsetForestRegressor(n_estimators=4, random_state=0), bandwidth=0.3,
+                             mode="offline", bone_lengths="sequence", max_iter=20).fit(X, Y, groups=G)
+    out = model.predict(X, groups=G)
+    assert bone_length_cv(out, G) < 1e-12
+
+
+def test_bone_lengths_option_is_validated():
+    tagger = make_pipeline(SkeletonNormalizer(), RandomForestRegressor(n_estimators=2, random_state=0))
+    with pytest.raises(ValueError, match="skeleton outputs"):
+        TemporalSmoother(tagger, bandwidth=0.1, bounds=(0, 1), bone_lengths="sequence").fit(X, TAGS, groups=G)
+    with pytest.raises(ValueError, match="bone_lengths"):
+        TemporalSmoother(bone_lengths="rigid").fit(X, Y, groups=G)
