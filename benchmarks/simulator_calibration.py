@@ -3,12 +3,26 @@
 Usage::
 
     python benchmarks/simulator_calibration.py [--seed 0] [--plot simulator.png] [--no-learn]
+    python benchmarks/simulator_calibration.py --gap-only [--gap-plot gap.png]
 
 Prints reStructuredText tables: generation time, error by view angle and by
 joint, confidence rates, bone-length wobble of the simulated tracker against
-real Kinect recordings (read from ../shared/data when present), and the
+real Kinect recordings (read from ../shared/data when present), the
 learnability check (random forest on H(ST) against nearest-neighbour
-exemplars, paper Sec. 4.1).
+exemplars, paper Sec. 4.1), and the gap report of each tracker profile
+against its own real files (:func:`skpose.datasets.tracker_gap`):
+
+* ``msr-action3d`` against the 15 MSR Action3D golf swings (a19_s01..s05,
+  e01..e03), generated golf at their 15 fps, facing the sensor (+/-30 degrees);
+* ``kinect-sdk-v1`` against the UTKinect-Action3D segments labelled
+  ``pickUp`` and ``throw`` in all 20 files (the generated actions closest to
+  them: the box lift and the throw; ``carry`` is mostly walking, which the
+  generator does not do), generated at 30 fps and thinned to every 4th frame
+  as the UTKinect files keep them, views +/-60 degrees (the UTKinect
+  performers face the sensor within about 60 degrees in those segments);
+
+plus the shape of the kinect-sdk-v1 error in frontal views (after rigid
+alignment, as in a marker study).
 """
 
 from __future__ import annotations
@@ -22,15 +36,21 @@ from sklearn.ensemble import RandomForestRegressor
 from sklearn.neighbors import NearestNeighbors
 
 from skpose import KINECT20, SkeletonNormalizer, skeleton_scale
-from skpose.datasets import load_paper_splits, make_swings
+from skpose.datasets import (
+    load_paper_splits,
+    make_swings,
+    read_kinect_sdk_text,
+    read_msr_action3d,
+    read_utkinect_labels,
+    tracker_gap,
+)
 from skpose.metrics import bone_length_cv, mean_sum_joint_error, per_joint_error
 
 REAL_DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
-MSR_ORDER = (
-    "ShoulderLeft ShoulderRight ShoulderCenter Spine HipLeft HipRight HipCenter ElbowLeft ElbowRight "
-    "WristLeft WristRight HandLeft HandRight KneeLeft KneeRight AnkleLeft AnkleRight FootLeft FootRight Head"
-).split()
 BONES = [KINECT20.joint_names[j] for j in KINECT20.bones]
+# UTKinect segments compared with generated actions, and those actions.
+UTK_SEGMENTS = ("pickUp", "throw")
+UTK_ACTIONS = ("lift", "throw")
 
 
 def table(header, rows, fmt="{:.3f}"):
@@ -108,25 +128,173 @@ def confidence_rates(X, real):
     return table(["data", "exactly 1", "exactly 0", "fractional"], rows, "{:.3f}")
 
 
+def _tracked(reader, paths):
+    """(name, tracked rows, reader output) of each file; frames the tracker lost are dropped."""
+    for path in paths:
+        data = reader(path)
+        yield path.name, data.X[data.tracked], data
+
+
 def read_real():
     """Per-sequence bone-length CV of the real recordings (None when absent)."""
     msr_dir, utk_dir = REAL_DATA / "msr_action3d", REAL_DATA / "utkinect"
     if not msr_dir.exists() or not utk_dir.exists():
         return None
-    perm = [MSR_ORDER.index(n) for n in KINECT20.joint_names]
-    msr_cv, msr_conf = [], []
-    for f in sorted(msr_dir.glob("*_skeleton3D.txt")):
-        frames = np.loadtxt(f).reshape(-1, 20, 4)[:, perm]
-        # Frames where the tracker lost the person are all zeros: not a skeleton.
-        frames = frames[np.any(frames[..., :3] != 0, axis=(1, 2))]
-        if len(frames) > 1:
-            msr_cv.append(bone_length_cv(frames[..., :3], average=False)[0])
-            msr_conf.append(frames[..., 3])
-    utk_cv = []
-    for f in sorted(utk_dir.glob("joints_*.txt")):
-        rows = np.loadtxt(f)
-        utk_cv.append(bone_length_cv(rows[:, 1:].reshape(-1, 20, 3), average=False)[0])
-    return {"msr": np.array(msr_cv), "utk": np.array(utk_cv), "msr_conf": np.concatenate(msr_conf)}
+    msr = [X for _, X, _ in _tracked(read_msr_action3d, sorted(msr_dir.glob("*_skeleton3D.txt"))) if len(X) > 1]
+    utk = [X for _, X, _ in _tracked(read_kinect_sdk_text, sorted(utk_dir.glob("joints_*.txt")))]
+    return {
+        "msr": np.array([bone_length_cv(X, average=False)[0] for X in msr]),
+        "utk": np.array([bone_length_cv(X, average=False)[0] for X in utk]),
+        "msr_conf": np.concatenate([X[:, 60:] for X in msr]),
+    }
+
+
+def msr_golf():
+    """The 15 real golf swings (rows, sequence ids)."""
+    paths = sorted((REAL_DATA / "msr_action3d").glob("a19_s0[1-5]_e0[1-3]_skeleton3D.txt"))
+    rows = [X for _, X, _ in _tracked(read_msr_action3d, paths)]
+    return np.concatenate(rows), np.repeat(np.arange(len(rows)), [len(r) for r in rows])
+
+
+def utk_segments():
+    """UTKinect rows of the UTK_SEGMENTS (rows, segment ids, the files' usual frame-id step)."""
+    folder = REAL_DATA / "utkinect"
+    labels = read_utkinect_labels(folder / "actionLabel.txt")
+    rows, steps = [], []
+    for _, _, data in _tracked(read_kinect_sdk_text, sorted(folder.glob("joints_*.txt"))):
+        step = np.diff(data.frame_ids)
+        steps.append(step[step > 0])
+        for action in UTK_SEGMENTS:
+            span = labels[data.sequence].get(action)
+            if span is not None:
+                keep = data.tracked & (data.frame_ids >= span[0]) & (data.frame_ids <= span[1])
+                rows.append(data.X[keep])
+    step = int(np.median(np.concatenate(steps)))
+    return np.concatenate(rows), np.repeat(np.arange(len(rows)), [len(r) for r in rows]), step
+
+
+def generated_like(profile, n_sequences, seed, step=1):
+    """Generated rows for a profile's comparison: (X, sequence ids, performer ids)."""
+    if profile == "msr-action3d":
+        parts = [make_swings(n_sequences, tracker=profile, frame_rate=15, view_range=(-30, 30), random_state=seed)]
+    else:
+        parts = [make_swings(n_sequences, action, tracker=profile, view_range=(-60, 60), random_state=seed)
+                 for action in UTK_ACTIONS]
+    X, groups, subjects = [], [], []
+    for k, data in enumerate(parts):
+        keep = data.frame % step == 0
+        X.append(data.X[keep])
+        groups.append(data.groups[keep] + 100000 * k)
+        subjects.append(data.subject[keep] + 100000 * k)
+    return np.concatenate(X), np.concatenate(groups), np.concatenate(subjects)
+
+
+def gap_reports(n_sequences, seed):
+    """The gap report of each profile against its real files."""
+    out = {}
+    R, Rg = msr_golf()
+    X, g, s = generated_like("msr-action3d", n_sequences, seed)
+    out["msr-action3d"] = tracker_gap(R, X, generated_groups=g, generated_subjects=s, real_groups=Rg)
+    R, Rg, step = utk_segments()
+    X, g, s = generated_like("kinect-sdk-v1", n_sequences // 2, seed, step)
+    out["kinect-sdk-v1"] = tracker_gap(R, X, generated_groups=g, generated_subjects=s, real_groups=Rg)
+    return out
+
+
+def gap_tables(name, gap):
+    """reStructuredText tables of one profile's gap report."""
+    head = (f"{name}: {gap.n_real} real frames, {gap.n_generated} generated. Nearest-neighbour distance in "
+            f"H(ST): real->generated {gap.nn_real:.3f}, generated->generated (other performers) "
+            f"{gap.nn_generated:.3f}, ratio {gap.nn_ratio:.2f}; worst bone "
+            f"{gap.bones[int(np.argmax(gap.angle_gap))]} {gap.angle_gap.max():.1f} deg.")
+    bones = table(
+        ["bone (to joint)", "angle gap (deg)", "length real (m)", "length gen.", "CV real", "CV gen."],
+        [[b, a, lr, lg, cr, cg] for b, a, lr, lg, cr, cg in zip(
+            gap.bones, gap.angle_gap, gap.length_real, gap.length_generated, gap.cv_real, gap.cv_generated)],
+        ["{}", "{:.1f}", "{:.3f}", "{:.3f}", "{:.3f}", "{:.3f}"],
+    )
+    jitter = table(["joint", "jitter real (cm)", "jitter gen. (cm)"],
+                   [[j, 100 * a, 100 * b] for j, a, b in zip(gap.joints, gap.jitter_real, gap.jitter_generated)],
+                   ["{}", "{:.2f}", "{:.2f}"])
+    geometry = table(["geometry (m)", "real", "generated"],
+                     [[k, gap.geometry_real[k], gap.geometry_generated[k]] for k in gap.geometry_real],
+                     ["{}", "{:.3f}", "{:.3f}"])
+    return "\n\n".join([head, bones, jitter, geometry])
+
+
+def gap_figure(path, gaps):
+    """Per-bone angle gap, bone steadiness and jitter of each profile against its real files."""
+    import matplotlib  # noqa: PLC0415  (plotting is optional)
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt  # noqa: PLC0415
+
+    fig, axes = plt.subplots(len(gaps), 3, figsize=(17, 4.2 * len(gaps)))
+    for row, (name, gap) in zip(axes, gaps.items()):
+        x = np.arange(len(gap.bones))
+        row[0].bar(x, gap.angle_gap, color="tab:blue")
+        row[0].axhline(15, color="k", ls="--", lw=1)
+        row[0].set_title(f"{name}: median angle to the nearest generated frame (NN ratio {gap.nn_ratio:.2f})")
+        row[0].set_ylabel("degrees")
+        for ax, real, gen, what in ((row[1], gap.cv_real, gap.cv_generated, "bone-length CV within a sequence"),):
+            ax.bar(x - 0.2, real, 0.4, label="real", color="0.5")
+            ax.bar(x + 0.2, gen, 0.4, label="generated", color="tab:orange")
+            ax.set_title(f"{name}: {what}")
+            ax.legend()
+        for ax in row[:2]:
+            ax.set_xticks(x, gap.bones, rotation=70, fontsize=8)
+        xj = np.arange(len(gap.joints))
+        row[2].bar(xj - 0.2, 100 * gap.jitter_real, 0.4, label="real", color="0.5")
+        row[2].bar(xj + 0.2, 100 * gap.jitter_generated, 0.4, label="generated", color="tab:orange")
+        row[2].set_xticks(xj, gap.joints, rotation=70, fontsize=8)
+        row[2].set_title(f"{name}: jitter (median second difference, cm)")
+        row[2].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    return f"figure written to {path}"
+
+
+_LIMBS = [KINECT20.index(f"{part}{side}") for side in ("Left", "Right")
+          for part in ("Shoulder", "Elbow", "Wrist", "Hip", "Knee", "Ankle")]
+
+
+def _rigid_fit(A, B):
+    """A (points, 3) moved by the rotation and translation that best fit it onto B (Kabsch)."""
+    ca, cb = A.mean(axis=0), B.mean(axis=0)
+    U, _, Vt = np.linalg.svd((A - ca).T @ (B - cb))
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(Vt.T @ U.T))])
+    return (A - ca) @ (Vt.T @ D @ U.T).T + cb
+
+
+def error_shape(n_sequences, seed):
+    """The kinect-sdk-v1 limb-joint error in frontal lifts, after each take's best rigid alignment."""
+    data = make_swings(n_sequences, "lift", view_range=(-15, 15), random_state=seed)
+    errors, subjects, groups, tracked = [], [], [], []
+    for g in np.unique(data.groups):
+        rows = np.flatnonzero(data.groups == g)
+        st = data.X[rows, :60].reshape(-1, 20, 3)[:, _LIMBS]
+        gt = data.y[rows].reshape(-1, 20, 3)[:, _LIMBS]
+        errors.append(_rigid_fit(st.reshape(-1, 3), gt.reshape(-1, 3)).reshape(st.shape) - gt)
+        subjects.append(np.full(len(rows), data.subject[rows[0]]))
+        groups.append(np.full(len(rows), g))
+        tracked.append(data.X[rows, 60:][:, _LIMBS] == 1)
+    E, S, G, T = (np.concatenate(a) for a in (errors, subjects, groups, tracked))
+    size = np.linalg.norm(E, axis=-1)
+    total = np.mean(np.sum(E**2, axis=-1))
+    constant = np.mean(np.sum(E.mean(axis=0) ** 2, axis=-1))
+    person = np.mean([np.mean(S == s) * np.sum((E[S == s].mean(axis=0) - E.mean(axis=0)) ** 2, axis=-1).mean()
+                      for s in np.unique(S)])
+    same = G[1:] == G[:-1]
+    step = np.linalg.norm(np.diff(E, axis=0), axis=-1)[same]
+    rows = [
+        ["mean limb-joint error (cm)", 100 * size.mean(), "7.1 (marker study)"],
+        ["... of tracked joints (cm)", 100 * size[T].mean(), ""],
+        ["constant per-joint share of the squared error", constant / total, "0.13"],
+        ["per-person share", person / total, "'per-subject differences'"],
+        ["median frame-to-frame change / median error", np.median(step) / np.median(size), "'smooth over time'"],
+    ]
+    return table(["kinect-sdk-v1, frontal lifts, 12 limb joints", "simulated", "real (issue 14)"], rows,
+                 ["{}", "{:.3f}", "{}"])
 
 
 def bone_wobble(X, y, groups, view, real):
@@ -224,8 +392,29 @@ def main(argv=None):
     parser.add_argument("--plot", type=Path, default=None, help="write a PNG of example skeletons")
     parser.add_argument("--no-learn", action="store_true", help="skip the random-forest check")
     parser.add_argument("--seeds", type=int, default=0, help="also average the error over this many other seeds")
+    parser.add_argument("--gap-only", action="store_true", help="only the gap reports against the real trackers")
+    parser.add_argument("--gap-plot", type=Path, default=None, help="write a PNG of the gap reports")
+    parser.add_argument("--gap-sequences", type=int, default=200, help="generated sequences for the gap reports")
     args = parser.parse_args(argv)
+    if not args.gap_only:
+        paper_calibration(args)
+    if not (REAL_DATA / "msr_action3d").exists() or not (REAL_DATA / "utkinect").exists():
+        print(f"\nNo real recordings at {REAL_DATA}: gap reports skipped.")
+        return
+    start = time.perf_counter()
+    gaps = gap_reports(args.gap_sequences, args.seed)
+    print(f"\nGap reports against the real trackers ({time.perf_counter() - start:.0f} s)")
+    for name, gap in gaps.items():
+        print()
+        print(gap_tables(name, gap))
+    print("\nThe shape of the kinect-sdk-v1 error (frontal lifts)\n")
+    print(error_shape(40, args.seed))
+    if args.gap_plot is not None:
+        print(gap_figure(args.gap_plot, gaps))
 
+
+def paper_calibration(args):
+    """The simulator tables of the paper protocol (error by view and joint, confidences, bones, learnability)."""
     print(timing())
     start = time.perf_counter()
     splits = load_paper_splits(random_state=args.seed)

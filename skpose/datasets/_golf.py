@@ -10,8 +10,9 @@ Golfers differ (per golfer, less between one golfer's takes): backswing and
 follow-through length (from a half, practice-like swing to a long one),
 swing plane, stance width, posture (from a nearly upright stance, as people
 swinging without a club stand in the MSR Action3D recordings, to a deep
-address), knee flex, tempo, and the grip (a quarter of them swing with the
-hands apart). A take may start standing upright, arms hanging, step into
+address), knee flex, tempo, and the grip (some swing with the hands apart).
+A third of them mime the swing without a club (the ``MIMED`` keyframes) and
+some do something in between. A take may start standing upright, arms hanging, step into
 the address, and relax back to standing after the finish (the action's
 ``"stand"`` and ``"relax"`` keyframes, tags 0 and 1).
 """
@@ -73,9 +74,35 @@ _ADDRESS = {
     "l_knee": 20, "r_knee": 20,
 }
 
+# A swing mimed without a club, as in the MSR Action3D recordings: standing nearly
+# upright, the arms straight and swung out to the side at chest height, hips and
+# shoulders turning together (no coil), the trunk bending forward during the swing
+# rather than at the address, a low follow-through.
+_MIMED_ADDRESS = {
+    "hold": 1.0, "grip_gap": 0.09,
+    "pelvis_tilt": 5, "trunk_flex": 3, "neck_flex": 15,
+    "l_sh_plane": 45, "l_sh_elev": 25, "l_clav_prot": 8, "r_clav_prot": 8,
+    "l_foot_x": 0.13, "r_foot_x": 0.13, "l_toe_out": 12, "r_toe_out": 10,
+    "l_knee": 6, "r_knee": 6,
+}
+_MIMED = (
+    {},
+    {"pelvis_turn": 18, "trunk_turn": 4, "pelvis_tilt": 10, "l_sh_plane": 55, "l_sh_elev": 45},
+    {"pelvis_turn": 40, "trunk_turn": 6, "pelvis_tilt": 15, "trunk_flex": 12,
+     "l_sh_plane": 55, "l_sh_elev": 82, "l_wrist_dev": 10},
+    {"pelvis_turn": 15, "trunk_turn": 5, "pelvis_tilt": 18, "l_sh_plane": 45, "l_sh_elev": 55},
+    {"pelvis_turn": 0, "trunk_turn": 0, "pelvis_tilt": 18, "l_sh_plane": 35, "l_sh_elev": 38, "l_wrist_dev": 0},
+    {"pelvis_turn": -22, "trunk_turn": -3, "pelvis_tilt": 10, "trunk_flex": 6, "l_sh_plane": -5, "l_sh_elev": 45},
+    {"pelvis_turn": -30, "trunk_turn": -3, "pelvis_tilt": 5, "trunk_flex": 3, "l_sh_plane": -15, "l_sh_elev": 50,
+     "l_elbow": 5},
+)
+
 NAMES = ("stand",) + tuple(k[0] for k in _KEYFRAMES) + ("relax",)
 TAGS = np.array([0.0] + [k[1] for k in _KEYFRAMES] + [1.0])
 TABLE = with_approach(build_table(_ADDRESS, [k[2] for k in _KEYFRAMES]))
+MIMED = with_approach(build_table(_MIMED_ADDRESS, _MIMED))
+# Golfers who swing with a club, mime the swing, or something in between.
+_STYLES = ((0.0, 0.5), (1.0, 0.35), (None, 0.15))
 
 # Channels that a longer or shorter backswing scales (relative to address): the
 # body's turn, and separately the lead arm's swing (people swinging without a
@@ -90,7 +117,7 @@ _FOLLOW = [channel(c) for c in (
 # Forward lean of the address posture, scaled per golfer (the head still looks at the ball).
 _POSTURE = [channel(c) for c in ("pelvis_tilt", "trunk_flex", "pelvis_back")]
 # A golfer who swings with the hands apart holds them this far apart along the "shaft".
-_APART_SHARE, _APART_GAP = 0.4, (0.2, 0.45)
+_APART_SHARE, _APART_GAP = 0.4, (0.2, 0.5)
 
 
 def sample_tempo(rng):
@@ -124,8 +151,12 @@ def sample_durations(rng, tempo):
 
 
 def vary(table, rng, amount=1.0):
-    """Stance, posture, grip, swing plane and swing length of one golfer (``amount=1``) or one take."""
+    """Style, stance, posture, grip, swing plane and swing length of one golfer (``amount=1``) or one take."""
     t = table.copy()
+    if amount >= 1.0:  # a new golfer: with a club, miming, or in between
+        k = rng.choice(len(_STYLES), p=[p for _, p in _STYLES])
+        mix = _STYLES[k][0] if _STYLES[k][0] is not None else rng.uniform(0.3, 0.7)
+        t = t + mix * (MIMED - TABLE)
     address, top, down = NAMES.index("address"), NAMES.index("top"), NAMES.index("downswing")
     impact, finish = NAMES.index("impact"), NAMES.index("finish")
     swing = slice(address, finish + 1)

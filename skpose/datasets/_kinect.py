@@ -237,6 +237,9 @@ def track(P, floor_normal, floor_offset, sequences, frame_rate, seeds, profile, 
     est += _surface_push(P, frame, ray, scale)
     est[:, _HANDS] += profile.hand_reach * sc * unit(P[:, _HANDS] - P[:, _WRISTS])
     est[:, _FEET] += row("foot_pull")[:, None, None] * on_floor[..., None] * (P[:, _ANKLES] - P[:, _FEET])
+    if profile.feet_follow_hips:
+        turn = _turn_with_hips(P, floor_normal[seq], profile.feet_follow_hips)
+        est[:, _FEET] = est[:, _ANKLES] + (turn @ (est[:, _FEET] - est[:, _ANKLES])[..., None])[..., 0]
 
     # Inferred joints: pulled onto the occluder, lagging behind and drifting;
     # far limbs overlapping near ones in the image are taken for them.
@@ -278,6 +281,21 @@ def track(P, floor_normal, floor_offset, sequences, frame_rate, seeds, profile, 
     else:
         conf = np.where(inferred | outside, 0.0, 1.0)
     return flatten_skeleton(est, conf)
+
+
+def _turn_with_hips(P, up, share):
+    """Rotation (n, 1, 3, 3) about the floor normal by ``share`` of the hips' turn from the feet's line."""
+    def flat(v):
+        return unit(v - np.sum(v * up, axis=-1, keepdims=True) * up)
+    hips = flat(P[:, _J["HipRight"]] - P[:, _J["HipLeft"]])
+    feet = flat(P[:, _ANKLES[1]] - P[:, _ANKLES[0]])
+    angle = share * np.arctan2(np.sum(np.cross(feet, hips) * up, axis=-1), np.sum(feet * hips, axis=-1))
+    # Rodrigues' formula about the unit normal.
+    K = np.zeros(up.shape[:1] + (3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -up[:, 2], up[:, 1], -up[:, 0]
+    K = K - np.swapaxes(K, 1, 2)
+    c, s = np.cos(angle)[:, None, None], np.sin(angle)[:, None, None]
+    return (np.eye(3) + s * K + (1.0 - c) * K @ K)[:, None]
 
 
 def _hold_bones(est, weights):

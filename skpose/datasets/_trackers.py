@@ -113,6 +113,11 @@ class TrackerProfile:
         hips with the hip centre, random errors included (a tracker fitting
         rigid shoulder and pelvis blocks: their bone directions hardly
         jitter).
+    feet_follow_hips : float
+        Share of the hips' turn (about the floor's normal, relative to the
+        line between the feet) that the tracker gives the feet: a body model
+        that orients its feet with its hips turns them as the golfer turns,
+        though real feet stay planted.
     confidence : {"binary", "graded"}
         ``"binary"``: 1 tracked, 0 inferred (the Kinect SDK's tracking
         state). ``"graded"``: a value in [0, 1] per joint that wanders
@@ -145,6 +150,7 @@ class TrackerProfile:
     foot_pull: tuple = (0.2, 0.45)
     held_bones: dict = field(default_factory=dict)
     rigid_girdles: bool = False
+    feet_follow_hips: float = 0.0
     confidence: str = "binary"
     confidence_level: dict = field(default_factory=dict)
     confidence_sigma_s: float = 0.4
@@ -249,6 +255,7 @@ MSR_ACTION3D = TrackerProfile(
         "Elbow*": 0.9, "Wrist*": 0.9, "Knee*": 0.85,
     },
     rigid_girdles=True,
+    feet_follow_hips=0.8,
     # Its body model is fitted per person: hip widths of 28-44 cm between the five golfers.
     person_spread={"HipCenter": 0.01, "Spine": 0.015, "ShoulderCenter": 0.01, "Head": 0.015,
                    "Shoulder*": 0.01, "Hip*": 0.025},

@@ -1,0 +1,126 @@
+"""Models trained on generated swings, applied to the real MSR Action3D golf swings.
+
+Usage::
+
+    python benchmarks/real_golf.py [--sequences 120] [--trees 30] [--seed 0]
+
+Trains on ``make_swings(..., tracker="msr-action3d", frame_rate=15)`` (the
+real files' tracker and rate, facing the sensor) and runs on every real golf
+swing in ``../shared/data/msr_action3d`` (``a19_s01..s05``, takes e01-e03,
+frames the tracker lost dropped):
+
+* a corrector, ``TemporalSmoother(OffsetForestRegressor(...), bone_lengths="sequence")``:
+  the corrected skeleton's bone-length CV against the input's, and the mean
+  joint displacement (there is no ground truth: the question is whether the
+  output stays a plausible body);
+* a tagger, ``TemporalSmoother(rfr_tagger(...), bounds=(0, 1))``, its
+  bandwidth, weight and leaf size chosen on held-out *generated* swings
+  (lowest tag RMS; the real swings play no part in the choice): the tag's
+  Spearman correlation with time and its start and end (median tag of the
+  first and last 10 % of the frames).
+
+Prints one row per real swing and the summary against the targets of issue 14.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.stats import spearmanr
+from sklearn.frozen import FrozenEstimator
+
+from skpose import OffsetForestRegressor, TemporalSmoother, baselines
+from skpose.datasets import make_swings, read_msr_action3d
+from skpose.metrics import bone_length_cv, tag_rms_error
+
+REAL_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "msr_action3d"
+# Facing the sensor as the MSR performers do, at their 15 fps. Every take starts
+# standing; the relaxation after the finish is short, so a standing frame is
+# more often "before" than "after" and the causal tagger starts at 0.
+GENERATED = dict(tracker="msr-action3d", frame_rate=15, view_range=(-30, 30), from_standing=1.0,
+                 hold_after=(0.1, 0.6))
+TAG_GRID = {"bandwidth": [0.03, 0.1, 0.3], "alpha": [0.3, 0.5], "min_samples_leaf": [1, 5]}
+
+
+def real_swings():
+    paths = sorted(REAL_DATA.glob("a19_s0[1-5]_e0[1-3]_skeleton3D.txt"))
+    if len(paths) != 15:
+        raise SystemExit(f"expected the 15 golf swings a19_s01..s05 e01..e03 in {REAL_DATA}, found {len(paths)}")
+    out = []
+    for path in paths:
+        data = read_msr_action3d(path)
+        out.append((path.name[:11], data.X[data.tracked]))
+    return out
+
+
+def start_end(tags, share=0.1):
+    """Median tag of the first and the last ``share`` of the frames."""
+    k = max(1, int(round(share * len(tags))))
+    return float(np.median(tags[:k])), float(np.median(tags[-k:]))
+
+
+def choose_tagger(train, valid, trees, seed):
+    """The (bandwidth, alpha, leaf size) with the lowest tag RMS on held-out generated swings."""
+    scores = []
+    for leaf in TAG_GRID["min_samples_leaf"]:
+        forest = baselines.rfr_tagger(trees, leaf, random_state=seed).fit(train.X, train.tags)
+        for h, a in itertools.product(TAG_GRID["bandwidth"], TAG_GRID["alpha"]):
+            model = TemporalSmoother(FrozenEstimator(forest), bandwidth=h, alpha=a, bounds=(0.0, 1.0))
+            model.fit(train.X, train.tags, groups=train.groups)
+            rms = tag_rms_error(valid.tags, model.predict(valid.X, groups=valid.groups))
+            scores.append((rms, h, a, leaf))
+    return min(scores), sorted(scores)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--sequences", type=int, default=120, help="generated training swings")
+    parser.add_argument("--trees", type=int, default=30)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    start = time.perf_counter()
+    swings = real_swings()
+    train = make_swings(args.sequences, random_state=args.seed, **GENERATED)
+    valid = make_swings(max(10, args.sequences // 4), random_state=args.seed + 1000, **GENERATED)
+    print(f"make_swings({args.sequences}, {GENERATED}): {len(train.X)} frames; "
+          f"validation {len(valid.X)} frames")
+
+    corrector = TemporalSmoother(
+        OffsetForestRegressor(n_estimators=args.trees, random_state=args.seed), bone_lengths="sequence"
+    ).fit(train.X, train.y, groups=train.groups)
+    (rms, h, a, leaf), table = choose_tagger(train, valid, args.trees, args.seed)
+    print("tagger grid (generated validation RMS, bandwidth, alpha, leaf):")
+    for row in table:
+        print("  %.4f  h=%-5g alpha=%-4g leaf=%d" % row)
+    forest = baselines.rfr_tagger(args.trees, leaf, random_state=args.seed).fit(train.X, train.tags)
+    tagger = TemporalSmoother(FrozenEstimator(forest), bandwidth=h, alpha=a, bounds=(0.0, 1.0))
+    tagger.fit(train.X, train.tags, groups=train.groups)
+    print(f"chosen: bandwidth {h}, alpha {a}, leaf {leaf}; corrector bandwidth {corrector.bandwidth_:.3g} "
+          f"({time.perf_counter() - start:.0f} s)\n")
+
+    print("swing        frames  CV in  CV out  ratio  displacement (m)  Spearman  start   end")
+    rows = []
+    for name, X in swings:
+        ct = corrector.predict(X)
+        cv_in, cv_out = bone_length_cv(X), bone_length_cv(ct)
+        disp = float(np.linalg.norm((ct - X[:, :60]).reshape(-1, 20, 3), axis=-1).mean())
+        tags = tagger.predict(X)
+        rho = float(spearmanr(np.arange(len(tags)), tags)[0])
+        first, last = start_end(tags)
+        rows.append((cv_out / cv_in, disp, rho, first, last))
+        print(f"{name}  {len(X):6d}  {cv_in:.3f}  {cv_out:.3f}  {cv_out / cv_in:5.2f}  {disp:16.3f}  "
+              f"{rho:8.2f}  {first:5.2f}  {last:4.2f}")
+    r = np.array(rows)
+    print(f"\ncorrector: worst CV ratio {r[:, 0].max():.2f} (target <= 2), swings within: {np.sum(r[:, 0] <= 2)}/15; "
+          f"worst mean displacement {r[:, 1].max():.3f} m (target <= 0.10)")
+    print(f"tagger: median Spearman {np.median(r[:, 2]):.2f} (target >= 0.8), median start {np.median(r[:, 3]):.2f} "
+          f"(<= 0.2), median end {np.median(r[:, 4]):.2f} (>= 0.8)")
+    print(f"total {time.perf_counter() - start:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
