@@ -235,7 +235,7 @@ def track(P, floor_normal, floor_offset, sequences, frame_rate, seeds, profile, 
     est[:, 1:] += (row("limb_offsets")[:, 1:] * scale[:, None])[..., None] * unit(P[:, 1:] - P[:, _PARENT[1:]])
     est += (profile.depth_bias_table * scale[:, None])[..., None] * ray
     est += _surface_push(P, frame, ray, scale)
-    est[:, _HANDS] += profile.hand_reach * sc * unit(P[:, _HANDS] - P[:, _WRISTS])
+    est[:, 1:] += (profile.along_table[1:] * scale[:, None])[..., None] * unit(P[:, 1:] - P[:, _PARENT[1:]])
     est[:, _FEET] += row("foot_pull")[:, None, None] * on_floor[..., None] * (P[:, _ANKLES] - P[:, _FEET])
     if profile.feet_follow_hips:
         turn = _turn_with_hips(P, floor_normal[seq], profile.feet_follow_hips)

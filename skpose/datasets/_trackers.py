@@ -72,8 +72,10 @@ class TrackerProfile:
         far behind the visible surface the tracker places a joint beyond
         where it should (the feet and ankles come out too deep, merged with
         the floor behind them).
-    hand_reach : float
-        Along the forearm into each hand joint.
+    along_bone : dict
+        ``{joint: metres}`` along the bone from the joint's parent: where the
+        tracker puts a joint further out (or, negative, further in) along its
+        limb (the SDK's hand joint sits 2 cm past mid-palm).
     person_spread : dict
         ``{joint: metres}``: per-person random shift of each joint (per axis,
         trunk frame): the same person is tracked the same way in every take.
@@ -134,7 +136,7 @@ class TrackerProfile:
     description: str
     offsets: dict
     depth_bias: dict = field(default_factory=dict)
-    hand_reach: float = 0.02
+    along_bone: dict = field(default_factory=lambda: {"Hand*": 0.02})
     person_spread: dict = field(default_factory=dict)
     limb_spread: float = 0.015
     wander: dict = field(default_factory=dict)
@@ -164,6 +166,7 @@ class TrackerProfile:
         arrays = {
             "offset_table": np.stack([sided(self.offsets.get(f, {}), width=3) for f in FRAMES]),
             "depth_bias_table": sided(self.depth_bias),
+            "along_table": sided(self.along_bone),
             "wander_table": sided(self.wander),
             "person_table": sided(self.person_spread),
             "jitter_table": sided(self.jitter),
@@ -233,20 +236,23 @@ MSR_ACTION3D = TrackerProfile(
     ),
     offsets={
         "pelvis": {
-            "HipCenter": (0.0, 0.012, 0.10),
+            "HipCenter": (0.0, 0.02, 0.10),
             "Spine": (0.0, 0.16, 0.08),
-            "Hip*": (0.10, 0.06, -0.03),
+            "Hip*": (0.115, 0.09, -0.03),
         },
         "thorax": {
-            "ShoulderCenter": (0.0, -0.05, -0.10),
+            "ShoulderCenter": (0.0, -0.02, -0.10),
             "Head": (0.0, 0.0, -0.125),
-            "Shoulder*": (0.0, -0.07, 0.0),
+            "Shoulder*": (0.0, -0.04, 0.0),
         },
         "floor": {
             "Knee*": (0.01, -0.03, -0.015),
             "Foot*": (0.0, 0.0, -0.10),
         },
     },
+    # Its forearms are long and its hands short (the wrist 3.5 cm further out:
+    # a 7 cm hand segment in every file).
+    along_bone={"Wrist*": 0.035, "Hand*": -0.005},
     # Its fitted shoulder girdle and pelvis hardly jitter; its hands do, more than the SDK's.
     jitter={**_JITTER, "Shoulder*": 0.005, "Hip*": 0.005, "Knee*": 0.007, "Ankle*": 0.008, "Foot*": 0.008,
             "Wrist*": 0.02, "Hand*": 0.035},
