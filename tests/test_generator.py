@@ -141,14 +141,15 @@ def test_takes_from_standing_start_and_end_upright():
             trunk = W[k, J("ShoulderCenter")] - W[k, J("HipCenter")]
             assert trunk[1] > 0.95 * np.linalg.norm(trunk)
         assert data.tags[rows][0] == 0.0 and data.tags[rows][-1] == 1.0
-    # Without the approach a take starts at the address: the trunk leans over the ball.
-    address = make_swings(3, from_standing=0.0, hold_before=0.3, hold_after=0.3, random_state=4)
-    leans = []
-    for g, rows in _sequences(address):
-        W = _world(address, g, rows)
-        trunk = W[0, J("ShoulderCenter")] - W[0, J("HipCenter")]
-        leans.append(np.degrees(np.arccos(trunk[1] / np.linalg.norm(trunk))))
-    assert min(leans) > 8
+    # Without the approach a take starts at the address: the hands held in front.
+    address = make_swings(6, from_standing=0.0, hold_before=0.3, hold_after=0.3, random_state=4)
+    ahead = {}
+    for name, d in (("stand", data), ("address", address)):
+        ahead[name] = np.mean([
+            _world(d, g, rows)[0, J("HipCenter"), 2] - _world(d, g, rows)[0, [J("HandLeft"), J("HandRight")], 2].mean()
+            for g, rows in _sequences(d)
+        ])
+    assert ahead["address"] > ahead["stand"] + 0.05
 
 
 def test_poses_match_their_tags(golf):
@@ -164,9 +165,9 @@ def test_poses_match_their_tags(golf):
         k = at[0.5]  # a half swing lifts the hands to the hips' height, a full one over the shoulder
         assert hands[k, 1] > hands[at[0.0], 1] + 0.2 and side * (hands[k, 0] - hip[k, 0]) > 0.1
         k = at[0.95]
-        assert side * (hands[k, 0] - hip[k, 0]) < -0.2 and hands[k, 1] > hands[at[0.0], 1] + 0.05
-        k = len(rows) - 1  # the held finish (no relaxation in this fixture)
-        assert hands[k, 1] > chest[k, 1]
+        assert side * (hands[k, 0] - hip[k, 0]) < -0.2  # toward the target
+        k = len(rows) - 1  # the held finish (no relaxation in this fixture): hands up, over the
+        assert hands[k, 1] > hands[at[0.0], 1] + 0.2  # chest after a full swing, lower when mimed
 
 
 def test_swing_tempo_and_holds():

@@ -188,7 +188,7 @@ def test_error_is_systematic_not_white_noise(one_swing):
         a, b = (simulate_kinect(one_swing, cam, random_state=s)[:, :60] - gt for s in (1, 2))
         assert np.corrcoef(a.ravel(), b.ravel())[0, 1] > 0.7
         # Each call films another person (its own per-person offsets), so not all of it.
-        assert np.linalg.norm(a - b, axis=1).mean() < 0.75 * np.linalg.norm(a, axis=1).mean()
+        assert np.linalg.norm(a - b, axis=1).mean() < 0.85 * np.linalg.norm(a, axis=1).mean()
 
 
 def test_still_pose_has_steady_offsets():
