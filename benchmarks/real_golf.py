@@ -20,6 +20,9 @@ frames the tracker lost dropped):
   first and last 10 % of the frames).
 
 Prints one row per real swing and the summary against the targets of issue 14.
+With ``--held-bones`` it first measures what ``bone_lengths="sequence"`` costs
+on held-out generated data (msJE with and without, both tracker profiles,
+``load_paper_splits(scale=0.5)``), the measurement behind its default.
 """
 
 from __future__ import annotations
@@ -34,8 +37,8 @@ from scipy.stats import spearmanr
 from sklearn.frozen import FrozenEstimator
 
 from skpose import OffsetForestRegressor, TemporalSmoother, baselines
-from skpose.datasets import make_swings, read_msr_action3d
-from skpose.metrics import bone_length_cv, tag_rms_error
+from skpose.datasets import TRACKERS, load_paper_splits, make_swings, read_msr_action3d
+from skpose.metrics import bone_length_cv, mean_sum_joint_error, tag_rms_error
 
 REAL_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "msr_action3d"
 # Facing the sensor as the MSR performers do, at their 15 fps. Every take starts
@@ -76,13 +79,32 @@ def choose_tagger(train, valid, trees, seed):
     return min(scores), sorted(scores)
 
 
+def held_bones_on_generated(trees, seed):
+    """msJE and bone CV of RFRT with and without held bone lengths, on held-out generated sequences."""
+    print("bone_lengths on held-out generated data (load_paper_splits(scale=0.5), correction set)")
+    print("tracker        bandwidth  bone_lengths  msJE (m)  bone CV")
+    for tracker in TRACKERS:
+        c = load_paper_splits(scale=0.5, tracker=tracker, random_state=seed + 1).correction
+        forest = OffsetForestRegressor(n_estimators=trees, random_state=seed).fit(c.X_train, c.y_train)
+        for h in (0.01, 0.3):
+            for option in ("free", "sequence"):
+                model = TemporalSmoother(FrozenEstimator(forest), bandwidth=h, bone_lengths=option)
+                pred = model.fit(c.X_train, c.y_train, groups=c.groups_train).predict(c.X_test, groups=c.groups_test)
+                print(f"{tracker:13s}  {h:9g}  {option:12s}  {mean_sum_joint_error(c.y_test, pred):8.4f}  "
+                      f"{bone_length_cv(pred, c.groups_test):7.4f}")
+    print()
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--sequences", type=int, default=120, help="generated training swings")
     parser.add_argument("--trees", type=int, default=30)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--held-bones", action="store_true", help="first measure bone_lengths on generated data")
     args = parser.parse_args()
     start = time.perf_counter()
+    if args.held_bones:
+        held_bones_on_generated(args.trees, args.seed)
     swings = real_swings()
     train = make_swings(args.sequences, random_state=args.seed, **GENERATED)
     valid = make_swings(max(10, args.sequences // 4), random_state=args.seed + 1000, **GENERATED)

@@ -170,6 +170,25 @@ def test_poses_match_their_tags(golf):
         assert hands[k, 1] > hands[at[0.0], 1] + 0.2  # chest after a full swing, lower when mimed
 
 
+def test_paper_variation_is_golfers_with_a_club():
+    """variation="paper": a driver swing from a deep address with the hands together, every golfer."""
+    kwargs = dict(n_subjects=10, from_standing=0.0, hold_before=0.3, hold_after=0.3, random_state=6)
+    data = make_swings(10, variation="paper", **kwargs)
+    wide = make_swings(10, **kwargs)
+    lean = {}
+    for name, d in (("paper", data), ("wide", wide)):
+        values = []
+        for g, rows in _sequences(d):
+            W = _world(d, g, rows)
+            trunk = W[0, J("ShoulderCenter")] - W[0, J("HipCenter")]
+            values.append(np.degrees(np.arccos(trunk[1] / np.linalg.norm(trunk))))
+            if name == "paper":  # the hands hold one club
+                assert np.linalg.norm(W[0, J("HandLeft")] - W[0, J("HandRight")]) < 0.15
+        lean[name] = np.array(values)
+    assert lean["paper"].min() > 25  # a golfer's address over the ball
+    assert np.std(lean["wide"]) > 2 * np.std(lean["paper"])
+
+
 def test_swing_tempo_and_holds():
     data = make_swings(12, hold_before=1.0, hold_after=0.5, from_standing=0.0, random_state=2)
     for g, rows in _sequences(data):
@@ -287,6 +306,7 @@ def test_throw_action(throw):
         ({"distance_range": "far"}, TypeError, "distance_range"),
         ({"frame_rate": 0}, ValueError, "frame_rate"),
         ({"from_standing": 2.0}, ValueError, "from_standing"),
+        ({"variation": "narrow"}, ValueError, "variation"),
         ({"tracker": "kinect-v9"}, ValueError, "kinect-sdk-v1.*msr-action3d"),
         ({"tracker": 3}, TypeError, "tracker"),
     ],

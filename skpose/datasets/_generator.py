@@ -45,6 +45,7 @@ def _describe(action, n_sequences, n_frames, n_subjects):
     "height_range": PAIR,
     "frame_rate": POSITIVE,
     "from_standing": [Interval(Real, 0, 1, closed="both")],
+    "variation": [StrOptions({"wide", "paper"})],
     "tracker": [str, TrackerProfile],
     "random_state": RANDOM_STATE,
 })
@@ -62,6 +63,7 @@ def make_swings(
     height_range=Settings.height_range,
     frame_rate=Settings.frame_rate,
     from_standing=Settings.from_standing,
+    variation=Settings.variation,
     tracker="kinect-sdk-v1",
     random_state=None,
 ):
@@ -110,6 +112,12 @@ def make_swings(
         tags 0 and 1), as people filmed without a cue do; the other takes
         run from the first pose to the last. Actions without such an
         approach (``"lift"`` starts and ends standing anyway) ignore it.
+    variation : {"wide", "paper"}, default="wide"
+        How much golfers differ. ``"wide"``: people in front of a depth
+        camera -- with a club or miming the swing, half and practice swings,
+        any stance and posture, hands together or apart (see the simulator
+        documentation). ``"paper"``: golfers with a driver, as in the paper's
+        data (:func:`load_paper_splits` uses it). Other actions ignore it.
     tracker : {"kinect-sdk-v1", "msr-action3d"} or TrackerProfile, default="kinect-sdk-v1"
         The tracker whose output ``X`` imitates (see :func:`simulate_kinect`).
         A performer's takes share how the tracker misplaces their joints.
@@ -163,6 +171,7 @@ def make_swings(
         height_range=check_pair(height_range, "height_range", 1.0, 2.3),
         frame_rate=float(frame_rate),
         from_standing=float(from_standing),
+        variation=variation,
     )
     plans = plan_sequences(act, n_sequences, settings, seed_sequence(random_state))
     data = render(act, plans, settings.frame_rate, profile)

@@ -101,8 +101,30 @@ NAMES = ("stand",) + tuple(k[0] for k in _KEYFRAMES) + ("relax",)
 TAGS = np.array([0.0] + [k[1] for k in _KEYFRAMES] + [1.0])
 TABLE = with_approach(build_table(_ADDRESS, [k[2] for k in _KEYFRAMES]))
 MIMED = with_approach(build_table(_MIMED_ADDRESS, _MIMED))
-# Golfers who swing with a club, mime the swing, or something in between.
-_STYLES = ((0.0, 0.5), (1.0, 0.35), (None, 0.15))
+# How much golfers differ, per variation: "wide" covers people in front of a
+# depth camera (the MSR Action3D golfers: mimed, half and practice swings, any
+# stance), "paper" golfers with a driver, as in the paper's data (Shen et al.
+# 2012). Ranges are for a new golfer (amount=1); uniform draws.
+VARIATION = {
+    "wide": {
+        # (mix toward MIMED, probability); None: in between
+        "styles": ((0.0, 0.5), (1.0, 0.35), (None, 0.15)),
+        "total": (1.0, 3.0), "ratio": (2.4, 3.4), "follow_time": (0.7, 1.2),
+        "length": (-0.6, 0.1), "arm_length": (-0.35, 0.1), "follow": (-0.1, 0.2),
+        "posture": (-0.65, 0.15), "look_down": (-5.0, 20.0), "keep_eye": (0.5, 0.9),
+        "apart": 0.4, "hip_share": (-0.15, 0.3), "arm_height": (-20.0, 10.0), "plane": (-30.0, 12.0),
+        "stance": (-0.55, 0.12), "knee": (-8.0, 5.0), "jitter": 3.5,
+    },
+    "paper": {
+        "styles": ((0.0, 1.0),),
+        "total": (1.5, 3.0), "ratio": (2.6, 3.4), "follow_time": (0.8, 1.2),
+        "length": (-0.25, 0.1), "arm_length": None, "follow": None,
+        "posture": (0.0, 0.0), "look_down": (0.0, 0.0), "keep_eye": (0.0, 0.0),
+        "apart": 0.0, "hip_share": (0.0, 0.0), "arm_height": (0.0, 0.0), "plane": (-12.0, 12.0),
+        "stance": (-0.15, 0.12), "knee": (-5.0, 5.0), "jitter": 2.5,
+    },
+}
+
 
 # Channels that a longer or shorter backswing scales (relative to address): the
 # body's turn, and separately the lead arm's swing (people swinging without a
@@ -117,15 +139,16 @@ _FOLLOW = [channel(c) for c in (
 # Forward lean of the address posture, scaled per golfer (the head still looks at the ball).
 _POSTURE = [channel(c) for c in ("pelvis_tilt", "trunk_flex", "pelvis_back")]
 # A golfer who swings with the hands apart holds them this far apart along the "shaft".
-_APART_SHARE, _APART_GAP = 0.4, (0.2, 0.5)
+_APART_GAP = (0.2, 0.5)
 
 
-def sample_tempo(rng):
-    """Per-golfer timing: total swing 1-3 s, backswing:downswing about 3:1."""
+def sample_tempo(rng, variation="wide"):
+    """Per-golfer timing: total swing 1-3 s (``"paper"``: 1.5-3 s), backswing:downswing about 3:1."""
+    v = VARIATION[variation]
     return {
-        "total": rng.uniform(1.0, 3.0),
-        "ratio": rng.uniform(2.4, 3.4),
-        "follow": rng.uniform(0.7, 1.2),
+        "total": rng.uniform(*v["total"]),
+        "ratio": rng.uniform(*v["ratio"]),
+        "follow": rng.uniform(*v["follow_time"]),
         "approach": rng.uniform(0.4, 1.2),
         "relax": rng.uniform(0.4, 1.2),
     }
@@ -150,58 +173,60 @@ def sample_durations(rng, tempo):
     ])
 
 
-def vary(table, rng, amount=1.0):
+def vary(table, rng, amount=1.0, variation="wide"):
     """Style, stance, posture, grip, swing plane and swing length of one golfer (``amount=1``) or one take."""
+    v = VARIATION[variation]
     t = table.copy()
     if amount >= 1.0:  # a new golfer: with a club, miming, or in between
-        k = rng.choice(len(_STYLES), p=[p for _, p in _STYLES])
-        mix = _STYLES[k][0] if _STYLES[k][0] is not None else rng.uniform(0.3, 0.7)
+        styles = v["styles"]
+        k = rng.choice(len(styles), p=[p for _, p in styles])
+        mix = styles[k][0] if styles[k][0] is not None else rng.uniform(0.3, 0.7)
         t = t + mix * (MIMED - TABLE)
     address, top, down = NAMES.index("address"), NAMES.index("top"), NAMES.index("downswing")
     impact, finish = NAMES.index("impact"), NAMES.index("finish")
     swing = slice(address, finish + 1)
     # Backswing length: from a half (practice) swing to a long, past-parallel one,
     # and a follow-through that is cut short in proportion.
-    length = 1.0 + amount * rng.uniform(-0.6, 0.1)
-    arm_length = 1.0 + amount * rng.uniform(-0.35, 0.1)
+    length = 1.0 + amount * rng.uniform(*v["length"])
+    arm_length = length if v["arm_length"] is None else 1.0 + amount * rng.uniform(*v["arm_length"])
     for channels, scale in ((_BACKSWING, length), (_ARM_SWING, arm_length)):
         for k, share in ((top, 1.0), (down, 0.6)):
             t[k, channels] = t[address, channels] + (1 + share * (scale - 1)) * (
                 t[k, channels] - t[address, channels])
-    follow = min(1.0, length + amount * rng.uniform(-0.1, 0.2))
+    follow = 1.0 if v["follow"] is None else min(1.0, length + amount * rng.uniform(*v["follow"]))
     for k in range(impact + 1, finish + 1):
         t[k, _FOLLOW] = t[impact, _FOLLOW] + follow * (t[k, _FOLLOW] - t[impact, _FOLLOW])
     # Posture: from nearly upright to a deep address, held through the swing.
-    t[swing, _POSTURE] *= 1.0 + amount * rng.uniform(-0.65, 0.15)
+    t[swing, _POSTURE] *= 1.0 + amount * rng.uniform(*v["posture"])
     # The head stays on the ball while the shoulders turn, looking down at it.
-    t[swing, channel("neck_flex")] += amount * rng.uniform(-5.0, 20.0)
-    keep_eye = amount * rng.uniform(0.5, 0.9)
+    t[swing, channel("neck_flex")] += amount * rng.uniform(*v["look_down"])
+    keep_eye = amount * rng.uniform(*v["keep_eye"])
     turn = t[:, channel("pelvis_turn")] + t[:, channel("trunk_turn")]
     t[address:impact + 1, channel("neck_turn")] -= keep_eye * turn[address:impact + 1]
-    if amount >= 1.0 and rng.uniform() < _APART_SHARE:
+    if amount >= 1.0 and rng.uniform() < v["apart"]:
         t[:, channel("grip_gap")] = rng.uniform(*_APART_GAP)
         t[:, channel("grip_bar")] = rng.uniform(0.5, 1.0)
     # How the turn splits between hips and shoulders (without a club people
     # turn the hips nearly as much as the shoulders), and how high the lead arm goes.
-    split = amount * rng.uniform(-0.15, 0.3)
-    arm = amount * rng.uniform(-20.0, 10.0)
+    split = amount * rng.uniform(*v["hip_share"])
+    arm = amount * rng.uniform(*v["arm_height"])
     for k in (top, down):
         total = t[k, channel("pelvis_turn")] + t[k, channel("trunk_turn")]
         t[k, channel("pelvis_turn")] += split * total
         t[k, channel("trunk_turn")] -= split * total
         t[k, channel("l_sh_elev")] += arm
     # Swing plane: flatter (arm more across the chest) or more upright (arm higher).
-    plane = amount * rng.uniform(-30.0, 12.0)
+    plane = amount * rng.uniform(*v["plane"])
     t[top:down + 1, channel("l_sh_plane")] += plane
     t[top:down + 1, channel("l_sh_elev")] -= 0.6 * plane
-    # Stance width and posture hold for the whole swing.
-    # Stance: from feet together-ish (no club) to wider than the shoulders.
-    t[:, channel("l_foot_x")] *= 1.0 + amount * rng.uniform(-0.55, 0.12)
+    # Stance width and posture hold for the whole swing ("wide": from nearly feet
+    # together, as people swinging without a club stand, to wider than the shoulders).
+    t[:, channel("l_foot_x")] *= 1.0 + amount * rng.uniform(*v["stance"])
     t[:, channel("r_foot_x")] = t[:, channel("l_foot_x")]
     t[swing, channel("pelvis_tilt")] += amount * rng.uniform(-5.0, 5.0)
-    t[swing, channel("l_knee")] += amount * rng.uniform(-8.0, 5.0)
-    t[swing, channel("r_knee")] += amount * rng.uniform(-8.0, 5.0)
-    t = jitter_table(t, rng, degrees=3.5 * amount, metres=0.01 * amount)
+    t[swing, channel("l_knee")] += amount * rng.uniform(*v["knee"])
+    t[swing, channel("r_knee")] += amount * rng.uniform(*v["knee"])
+    t = jitter_table(t, rng, degrees=v["jitter"] * amount, metres=0.01 * amount)
     t[-1] = t[0]  # relaxing back to the stance the golfer started from
     return t
 

@@ -38,10 +38,12 @@ class Action:
         ``sample_durations(rng, tempo)`` -> seconds between consecutive
         keyframes; ``tempo`` is a dict of subject-level timing draws.
     sample_tempo : callable
-        ``sample_tempo(rng)`` -> dict of per-subject timing preferences.
+        ``sample_tempo(rng, variation)`` -> dict of per-subject timing preferences.
     vary : callable
-        ``vary(table, rng, amount)`` -> a varied copy of the table; ``amount``
-        is 1 for a new subject and smaller for another take of the same one.
+        ``vary(table, rng, amount, variation)`` -> a varied copy of the table;
+        ``amount`` is 1 for a new subject and smaller for another take of the
+        same one; ``variation`` is ``"wide"`` or ``"paper"`` (how much
+        performers differ; actions without the distinction ignore it).
     grip : str or None
         What the hands hold: ``"club"`` (golf: the trail hand on the shaft
         below the lead hand), ``"box"`` (both hands on the sides of a box)

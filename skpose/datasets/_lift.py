@@ -81,7 +81,7 @@ _ASYMMETRIC = [channel(c) for c in (
 )]
 
 
-def sample_tempo(rng):
+def sample_tempo(rng, variation="wide"):
     """Per-performer speed: whole lifts from about 2 to 3.5 s."""
     return {"speed": rng.uniform(0.8, 1.4)}
 
@@ -92,7 +92,7 @@ def sample_durations(rng, tempo):
     return base * tempo["speed"] * rng.uniform(0.85, 1.15, size=base.size)
 
 
-def vary(table, rng, amount=1.0):
+def vary(table, rng, amount=1.0, variation="wide"):
     """Style (``amount=1``: a new performer picks stoop, squat or in between), stance, box and reach."""
     t = table.copy()
     if amount >= 1.0:

@@ -44,6 +44,7 @@ class Settings:
     height_range: tuple = (1.50, 1.95)
     frame_rate: float = 30.0
     from_standing: float = 0.5
+    variation: str = "wide"
 
 
 @dataclass(frozen=True)
@@ -88,8 +89,8 @@ def plan_sequences(action, n_sequences, settings, seed, first_subject=0):
         rng = np.random.default_rng(ss)
         subjects.append({
             "body": sample_body(rng, settings.height_range),
-            "table": action.vary(action.table, rng, 1.0),
-            "tempo": action.sample_tempo(rng),
+            "table": action.vary(action.table, rng, 1.0, settings.variation),
+            "tempo": action.sample_tempo(rng, settings.variation),
             "left": s in lefties,
             # How the tracker sees this person, the same in all their takes.
             "person_seed": np.random.SeedSequence(ss.entropy, spawn_key=ss.spawn_key + (0,)),
@@ -106,7 +107,7 @@ def plan_sequences(action, n_sequences, settings, seed, first_subject=0):
             settings.camera_height_range,
         )
         # Another take by the same golfer: a third of a new golfer's variation.
-        table = action.vary(subject["table"], rng, 0.35)
+        table = action.vary(subject["table"], rng, 0.35, settings.variation)
         durations = action.sample_durations(rng, subject["tempo"])
         tags = action.tags
         if action.approach and not rng.uniform() < settings.from_standing:

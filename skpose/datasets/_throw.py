@@ -65,7 +65,7 @@ TABLE = build_table(_READY, [k[2] for k in _KEYFRAMES])
 _DURATIONS = np.array([0.60, 0.32, 0.18, 0.22, 0.45])
 
 
-def sample_tempo(rng):
+def sample_tempo(rng, variation="wide"):
     """Per-thrower speed: whole throws from about 1.3 to 2.2 s."""
     return {"speed": rng.uniform(0.75, 1.2)}
 
@@ -75,7 +75,7 @@ def sample_durations(rng, tempo):
     return _DURATIONS * tempo["speed"] * rng.uniform(0.85, 1.15, size=_DURATIONS.size)
 
 
-def vary(table, rng, amount=1.0):
+def vary(table, rng, amount=1.0, variation="wide"):
     """Stride length, turn, arm slot and stance of one thrower (or one take)."""
     t = table.copy()
     stride = NAMES.index("stride")
