@@ -229,7 +229,7 @@ def tracker_gap(
     Examples
     --------
     >>> from skpose.datasets import make_swings, tracker_gap
-    >>> a = make_swings(4, hold_before=0.3, hold_after=0.3, random_state=0)
+    >>> a = make_swings(4, n_subjects=2, hold_before=0.3, hold_after=0.3, random_state=0)
     >>> b = make_swings(2, hold_before=0.3, hold_after=0.3, random_state=1)
     >>> gap = tracker_gap(b.X, a.X, generated_groups=a.groups, generated_subjects=a.subject,
     ...                   real_groups=b.groups)

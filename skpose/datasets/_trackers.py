@@ -130,6 +130,17 @@ class TrackerProfile:
         ``{joint: (mean, sd)}`` of the graded confidence before clipping.
     confidence_sigma_s : float
         Time scale of the graded confidence's wander, seconds.
+
+    Examples
+    --------
+    >>> import dataclasses
+    >>> from skpose.datasets import TRACKERS, TrackerProfile
+    >>> sdk = TRACKERS["kinect-sdk-v1"]
+    >>> sdk.confidence, TRACKERS["msr-action3d"].confidence
+    ('binary', 'graded')
+    >>> mine = dataclasses.replace(sdk, name="sdk-without-depth-bias", depth_bias={})
+    >>> isinstance(mine, TrackerProfile), float(mine.depth_bias_table.max())
+    (True, 0.0)
     """
 
     name: str
