@@ -195,10 +195,15 @@ def gap_reports(n_sequences, seed):
     R, Rg = msr_golf()
     X, g, s = generated_like("msr-action3d", n_sequences, seed)
     out["msr-action3d"] = tracker_gap(R, X, generated_groups=g, generated_subjects=s, real_groups=Rg)
+    out["msr-action3d"].confidences = _rates(R[:, 60:]), _rates(X[:, 60:])
     R, Rg, step = utk_segments()
     X, g, s = generated_like("kinect-sdk-v1", n_sequences // 2, seed, step)
     out["kinect-sdk-v1"] = tracker_gap(R, X, generated_groups=g, generated_subjects=s, real_groups=Rg)
     return out
+
+
+def _rates(conf):
+    return [(conf == 1).mean(), (conf == 0).mean(), ((conf > 0) & (conf < 1)).mean(), conf.mean()]
 
 
 def gap_tables(name, gap):
@@ -219,7 +224,12 @@ def gap_tables(name, gap):
     geometry = table(["geometry (m)", "real", "generated"],
                      [[k, gap.geometry_real[k], gap.geometry_generated[k]] for k in gap.geometry_real],
                      ["{}", "{:.3f}", "{:.3f}"])
-    return "\n\n".join([head, bones, jitter, geometry])
+    parts = [head, bones, jitter, geometry]
+    if "confidences" in gap:
+        real, gen = gap.confidences
+        parts.append(table(["confidences", "exactly 1", "exactly 0", "fractional", "mean"],
+                           [["real", *real], ["generated", *gen]], ["{}"] + ["{:.3f}"] * 4))
+    return "\n\n".join(parts)
 
 
 def gap_figure(path, gaps):

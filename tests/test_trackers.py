@@ -199,8 +199,11 @@ def _real(reader, pattern, folder):
 def test_sdk_profile_matches_utkinect_geometry():
     """Hip width, shoulder width and hip-centre height within 2 cm of UTKinect's."""
     real = tracker_geometry(_real(read_kinect_sdk_text, "joints_*.txt", "utkinect"))
-    lifts = make_swings(6, "lift", view_range=(-30, 30), hold_before=0.3, hold_after=0.3, random_state=2)
-    generated = tracker_geometry(lifts.X)
+    # The generated actions closest to UTKinect's: lifts and throws, views within 30 degrees.
+    generated = tracker_geometry(np.concatenate([
+        make_swings(4, action, view_range=(-30, 30), hold_before=0.3, hold_after=0.3, random_state=2).X
+        for action in ("lift", "throw")
+    ]))
     for name in ("hip width", "shoulder width", "hip centre above hips"):
         assert abs(generated[name] - real[name]) < 0.02, name
 
