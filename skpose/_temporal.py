@@ -86,9 +86,10 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         the stream does the same), walking the tree from the root and keeping
         each bone's direction (:mod:`skpose._bones`); the offline mode
         projects onto the whole sequence's mean lengths. Skeleton outputs
-        only. Measured on held-out generated sequences it changes the msJE
-        little (see the simulator documentation), and on real recordings it
-        keeps the output's bones as steady as the tracker's.
+        only. On held-out generated sequences it changes the msJE by -4 to
+        +1.6 % depending on the tracker and bandwidth (off by default since
+        it can cost accuracy; see the simulator documentation); it cuts the
+        output's bone-length CV about threefold.
 
     Attributes
     ----------

@@ -116,8 +116,8 @@ def make_swings(
         How much golfers differ. ``"wide"``: people in front of a depth
         camera -- with a club or miming the swing, half and practice swings,
         any stance and posture, hands together or apart (see the simulator
-        documentation). ``"paper"``: golfers with a driver, as in the paper's
-        data (:func:`load_paper_splits` uses it). Other actions ignore it.
+        documentation). ``"paper"``: golfers with a driver only, closer to
+        the paper's data. Other actions ignore it.
     tracker : {"kinect-sdk-v1", "msr-action3d"} or TrackerProfile, default="kinect-sdk-v1"
         The tracker whose output ``X`` imitates (see :func:`simulate_kinect`).
         A performer's takes share how the tracker misplaces their joints.
