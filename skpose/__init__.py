@@ -76,17 +76,20 @@ from ._causal import CausalStream
 from ._temporal import TemporalSmoother
 from ._scale import skeleton_scale
 from ._skeleton import KINECT20, Skeleton, get_skeleton, register_skeleton
+from ._trackers import AZURE32, KINECT25
 from ._validation import flatten_skeleton, unflatten_skeleton
 from . import baselines, datasets, metrics
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "AZURE32",
     "Candidates",
     "CausalStream",
     "CascadeRegressor",
     "HoltFilter",
     "KINECT20",
+    "KINECT25",
     "LeafTable",
     "NearestExemplarRegressor",
     "OffsetForestRegressor",

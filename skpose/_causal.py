@@ -19,7 +19,14 @@ import numpy as np
 from sklearn.utils.validation import validate_data
 
 from ._skeleton import get_skeleton
-from ._validation import _plain_rows, check_fitted, check_groups, sequence_indices
+from ._validation import (
+    _plain_rows,
+    check_fitted,
+    check_groups,
+    conform_skeleton_input,
+    sequence_indices,
+    skeleton_targets,
+)
 from .metrics import mean_sum_joint_error, tag_rms_error
 
 __all__ = ["run_causal", "CausalStream", "SequenceModelMixin", "negated_error"]
@@ -81,7 +88,9 @@ class CausalStream:
 
         Parameters
         ----------
-        frame : array-like of shape (n_features,) or (1, n_features)
+        frame : array-like of shape (n_features,), (1, n_features), (J, 3) or (J, 4)
+            One skeleton row, or one frame's joint array (positions, then
+            confidence as a fourth channel).
 
         Returns
         -------
@@ -90,7 +99,9 @@ class CausalStream:
         row = np.asarray(frame, dtype=np.float64)
         if row.ndim == 1:
             row = row[None, :]
-        if row.ndim != 2 or row.shape[0] != 1:
+        elif row.ndim == 2 and row.shape[0] != 1 and row.shape[1] in (3, 4):
+            row = row[None]  # one frame's (J, 3) or (J, 4) joint array
+        if row.ndim not in (2, 3) or row.shape[0] != 1:
             raise ValueError(f"update() takes one frame, got shape {row.shape}; use predict for batches.")
         inputs = self._model._prepare(self._model._check_frames(row))
         if self._state is None:
@@ -117,11 +128,12 @@ class SequenceModelMixin:
         return self._validate_frames(X)
 
     def _validate_frames(self, X):
-        # NaN joints are left to the wrapped skeleton estimator, which imputes them
+        # NaN and untracked joints are left to the wrapped skeleton estimator, which imputes them
         if _plain_rows(self, X):
             if np.isinf(X).any():
                 raise ValueError("Input X contains infinity or a value too large for dtype('float64').")
             return X
+        X = conform_skeleton_input(self, X, getattr(self, "_input_skeleton", None), reset=False)
         return validate_data(self, X, reset=False, dtype=np.float64, ensure_all_finite="allow-nan")
 
     def _run(self, inputs, groups):
@@ -187,7 +199,7 @@ class SequenceModelMixin:
 
 def negated_error(y, y_pred, skeleton=None, sample_weight=None):
     """-RMS for one output, -msJE for skeleton rows, -RMSE over outputs otherwise."""
-    y = np.asarray(y, dtype=np.float64)
+    y = np.asarray(skeleton_targets(y), dtype=np.float64)
     y_pred = np.asarray(y_pred, dtype=np.float64)
     if y.ndim == 1:
         return -tag_rms_error(y, y_pred, sample_weight=sample_weight)

@@ -1,11 +1,13 @@
 """Missing joints: what every skeleton estimator does with NaN coordinates.
 
-A tracker may drop joints (NaN coordinates). Every skpose skeleton estimator
-treats such a joint as *inferred* (confidence 0, when the row has confidence
-columns) and imputes its position before anything else: the joint is placed
-at its parent plus the template bone, scaled by the frame's scale and turned
-by the frame's yaw (the facing direction from the hips or shoulders), so the
-imputed joint sits where the template pose would put it. Joints are imputed
+A tracker may drop joints (NaN coordinates, or exactly (0, 0, 0), which
+``_validation.mark_untracked_joints`` turns into NaN first). Every skpose
+skeleton estimator treats such a joint as *inferred* (confidence 0, when the
+row has confidence columns) and imputes its position before anything else:
+the joint is placed at its parent plus the template bone, scaled by the
+frame's scale and turned by the frame's yaw (the facing direction from the
+hips or shoulders, the skeleton's ``mirror_pairs``), so the imputed joint
+sits where the template pose would put it. Joints are imputed
 in topological order, so a missing parent is imputed first; a missing root is
 placed from its first present child. A frame with no joint left, or with
 NaN in a confidence column, is an error: there is nothing to correct.
@@ -32,15 +34,16 @@ def _nan_scale(positions, sk):
 
 
 def _yaw(positions, sk):
-    """Rotation about y taking the template's left-right axis to the frame's, per frame."""
+    """Rotation about y taking the template's left-right axis to the frame's, per frame.
+
+    The axis comes from the first of the skeleton's mirror pairs (hips, then
+    shoulders or clavicles; :attr:`Skeleton.mirror_pairs`) whose both joints
+    are present; a frame without one keeps the template's facing.
+    """
     n = positions.shape[0]
     c, s = np.ones(n), np.zeros(n)
     done = np.zeros(n, dtype=bool)
-    names = sk.joint_names
-    for left, right in (("HipLeft", "HipRight"), ("ShoulderLeft", "ShoulderRight")):
-        if left not in names or right not in names:
-            continue
-        l, r = sk.index(left), sk.index(right)
+    for l, r in sk.mirror_pairs:
         v = positions[:, r] - positions[:, l]
         t = sk.template[r] - sk.template[l]
         with np.errstate(invalid="ignore"):
@@ -50,6 +53,8 @@ def _yaw(positions, sk):
         c = np.where(ok, np.cos(angle), c)
         s = np.where(ok, -np.sin(angle), s)
         done |= ok
+        if done.all():
+            break
     R = np.zeros((n, 3, 3))
     R[:, 0, 0], R[:, 0, 2], R[:, 1, 1], R[:, 2, 0], R[:, 2, 2] = c, s, 1.0, -s, c
     return R
@@ -92,8 +97,9 @@ def impute_missing_joints(X, skeleton, n_position_blocks=1):
         empty = np.flatnonzero(missing.all(axis=1))
         if empty.size:
             raise ValueError(
-                f"{empty.size} row(s) of X have every joint missing (NaN), e.g. row {empty[0]}; "
-                "there is nothing to correct: drop lost frames before predicting."
+                f"{empty.size} row(s) of X have every joint missing (NaN, or at (0, 0, 0) as trackers "
+                f"mark untracked joints), e.g. row {empty[0]}; these are lost frames with nothing to "
+                "correct: drop them before predicting (a reader's `tracked` is False for them)."
             )
         pos[missing] = np.nan  # a joint is missing as a whole
         lam = _nan_scale(pos, sk)[:, None]

@@ -92,7 +92,7 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
     --------
     >>> import numpy as np
     >>> from skpose import KINECT20, SkeletonNormalizer, flatten_skeleton
-    >>> X = flatten_skeleton(KINECT20.template[None], np.ones((1, 20)))
+    >>> X = flatten_skeleton(KINECT20.template[None] + [0.0, 0.0, 2.5], np.ones((1, 20)))
     >>> H = SkeletonNormalizer().fit_transform(X)
     >>> H.shape
     (1, 77)

@@ -2,7 +2,8 @@
 
 A :class:`Skeleton` is an immutable value object. Every estimator takes a
 ``skeleton`` parameter that is either a registered name (``"kinect20"``) or a
-:class:`Skeleton` instance, so a 25-joint tracker is a new instance, not new code.
+:class:`Skeleton` instance, so a 25-joint tracker is a new instance, not new code
+(today's trackers, ``"kinect25"`` and ``"azure32"``, are defined in ``_trackers``).
 """
 
 from __future__ import annotations
@@ -45,6 +46,11 @@ class Skeleton:
         ``parents[bones[k]]`` to ``bones[k]``.
     stable_indices : ndarray of shape (n_stable,)
         Column indices of :attr:`stable_joints`.
+    mirror_pairs : ndarray of shape (n_pairs, 2)
+        ``(left, right)`` joint indices that are mirror images in the template
+        (x negated) and share a parent, nearest the root first (for KINECT20:
+        the hips, then the shoulders). Their left-to-right vector gives a
+        frame's facing direction when missing joints are imputed.
 
     Examples
     --------
@@ -67,6 +73,7 @@ class Skeleton:
         "_bones",
         "_stable_indices",
         "_bone_lengths",
+        "_mirror_pairs",
     )
 
     def __init__(self, name, joint_names, parents, template, stable_joints, template_source=""):
@@ -101,7 +108,8 @@ class Skeleton:
             raise ValueError("stable_joints must be non-empty and must not contain the root.")
         if np.any(lengths[stable - 1] <= 0):
             raise ValueError("Template bones of the stable joints must have non-zero length.")
-        for arr in (template, bones, lengths, stable):
+        mirror = _mirror_pairs(template, parents)
+        for arr in (template, bones, lengths, stable, mirror):
             arr.setflags(write=False)
         self._name = str(name)
         self._joint_names = joint_names
@@ -112,6 +120,7 @@ class Skeleton:
         self._bones = bones
         self._stable_indices = stable
         self._bone_lengths = lengths
+        self._mirror_pairs = mirror
 
     name = property(lambda self: self._name, doc="Registry name of the skeleton.")
     joint_names = property(lambda self: self._joint_names, doc="Joint names in column order.")
@@ -121,6 +130,7 @@ class Skeleton:
     stable_indices = property(lambda self: self._stable_indices, doc="Indices of the stable joints.")
     template_source = property(lambda self: self._template_source, doc="Source of the template.")
     bones = property(lambda self: self._bones, doc="Non-root joint indices (one bone each).")
+    mirror_pairs = property(lambda self: self._mirror_pairs, doc="(left, right) mirror-image joints, root first.")
     n_joints = property(lambda self: len(self._joint_names), doc="Number of joints.")
     n_bones = property(lambda self: len(self._joint_names) - 1, doc="Number of bones.")
 
@@ -190,6 +200,27 @@ class Skeleton:
                 self._template_source,
             ),
         )
+
+
+def _mirror_pairs(template, parents):
+    """(left, right) joints whose template positions mirror each other in x, with one parent.
+
+    Left is the joint at negative x (the template's left side); pairs are
+    ordered by their depth in the tree, then by index.
+    """
+    depth = [0] * len(parents)
+    for j in range(1, len(parents)):
+        depth[j] = depth[parents[j]] + 1
+    pairs = []
+    for a in range(len(parents)):
+        if template[a, 0] >= 0:
+            continue
+        mirrored = template[a] * np.array([-1.0, 1.0, 1.0])
+        for b in range(len(parents)):
+            if parents[b] == parents[a] and np.allclose(template[b], mirrored, atol=1e-9):
+                pairs.append((depth[a], a, b))
+    pairs.sort()
+    return np.array([(a, b) for _, a, b in pairs], dtype=np.intp).reshape(-1, 2)
 
 
 def _kinect20_template():

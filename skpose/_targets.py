@@ -20,6 +20,7 @@ import numpy as np
 from sklearn.utils._param_validation import StrOptions
 
 from ._scale import scale_from_positions
+from ._validation import skeleton_targets
 
 __all__ = ["TARGETS", "TARGET_CONSTRAINT", "SkeletonTargetTagsMixin", "check_positive_scale", "encode_target",
            "decode_target"]
@@ -30,7 +31,25 @@ TARGET_CONSTRAINT = [StrOptions(set(TARGETS))]
 
 
 class SkeletonTargetTagsMixin:
-    """Tags of estimators whose target is a whole skeleton (``(n, 3 J)``, required)."""
+    """Tags of estimators whose target is a whole skeleton (``(n, 3 J)``, required).
+
+    Their ``score`` also takes ground truth as ``(n, J, 3)`` joint arrays, as ``fit`` does.
+    """
+
+    def score(self, X, y, sample_weight=None):
+        """:math:`R^2` of the predicted joint coordinates (scikit-learn's regressor score).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_features) or (n_samples, J, 3 or 4)
+        y : array-like of shape (n_samples, 3 J) or (n_samples, J, 3)
+        sample_weight : array-like of shape (n_samples,), default=None
+
+        Returns
+        -------
+        score : float
+        """
+        return super().score(X, skeleton_targets(y), sample_weight=sample_weight)
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()

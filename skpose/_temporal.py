@@ -22,7 +22,7 @@ from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smo
 from ._folds import out_of_fold_predict, sequence_cv
 from ._forest import default_estimator
 from ._scale import world_unit
-from ._validation import check_groups, sequence_indices
+from ._validation import check_groups, conform_skeleton_input, sequence_indices, skeleton_of, skeleton_targets
 
 __all__ = ["TemporalSmoother"]
 
@@ -72,7 +72,9 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         and ``h_Y = 0.03`` (tags); ``GridSearchCV`` over ``bandwidth`` and
         ``alpha`` usually does a little better than ``"auto"``.
     bounds : (low, high) or None, default=None
-        Box constraint on every output, e.g. ``(0, 1)`` for tags.
+        Box constraint on every output, e.g. ``(0, 1)`` for tags. A smoother
+        with bounds is a tagger: skeleton targets (``3 J`` columns) are refused
+        at fit with a message saying so.
     mode : {"causal", "offline"}, default="causal"
     tol : float, default=1e-6
         Convergence threshold of the minimiser, relative to :math:`\\sigma_i`.
@@ -164,12 +166,18 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         """
         self._validate_params()
         bounds = self._bounds()
+        # the wrapped model's skeleton rows follow the forgiving-input rules here too
+        self._input_skeleton = skeleton_of(self._base())
+        X = conform_skeleton_input(self, X, self._input_skeleton, reset=True)
+        y = skeleton_targets(y)
         X, y = validate_data(
             self, X, y, multi_output=True, y_numeric=True, dtype=np.float64, ensure_all_finite="allow-nan"
         )
         check_groups(groups, X.shape[0])
-        if bounds is not None and np.any((y < bounds[0]) | (y > bounds[1])):
-            raise ValueError(f"y has values outside bounds={self.bounds}.")
+        if bounds is not None:
+            self._check_tags(y)
+            if np.any((y < bounds[0]) | (y > bounds[1])):
+                raise ValueError(f"y has values outside bounds={self.bounds}.")
         self.estimator_ = clone(self._base())
         if _routing_enabled():
             routed = process_routing(self, "fit", groups=groups, **fit_params)
@@ -187,6 +195,16 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         else:
             self.bandwidth_ = float(self.bandwidth)
         return self
+
+    def _check_tags(self, y):
+        """A smoother with ``bounds`` is a tagger: skeleton targets are a mistake worth naming."""
+        sk = self._input_skeleton
+        if sk is not None and y.ndim == 2 and y.shape[1] == sk.n_position_columns:
+            raise ValueError(
+                f"TemporalSmoother with bounds={self.bounds} is a tagger, but y has {y.shape[1]} columns: "
+                f"the joint positions of {sk.name!r} skeletons, not tags. Give one tag per frame, "
+                "shape (n_frames,), or use bounds=None to smooth corrected skeletons."
+            )
 
     def _auto_bandwidth(self, X, y, groups, params):
         """The bandwidth whose broad-regime smoothing gain suits the training motion.

@@ -8,6 +8,8 @@ regression cascade feeds to its later layers, Eq. 9-10).
 
 from __future__ import annotations
 
+import warnings
+import weakref
 from typing import NamedTuple
 
 import numpy as np
@@ -27,6 +29,13 @@ __all__ = [
     "check_positions",
     "check_groups",
     "sequence_indices",
+    "joint_arrays_to_rows",
+    "skeleton_targets",
+    "conform_columns",
+    "conform_skeleton_input",
+    "mark_untracked_joints",
+    "check_lost_frames",
+    "skeleton_of",
 ]
 
 
@@ -119,24 +128,29 @@ def split_skeleton_rows(X, skeleton, *, allow_references=False, check_confidence
 
 
 def check_positions(positions, skeleton, *, name="positions"):
-    """Validate an array of joint positions of shape (n, J, 3) or a flat (n, 3J|4J) array.
+    """Validate joint positions: ``(n, J, 3)`` or ``(n, J, 4)`` arrays, or flat ``(n, 3J|4J)`` rows.
 
-    Returns the positions as a float64 (n, J, 3) array.
+    A fourth channel or confidence columns are dropped; a lost frame (every
+    joint at exactly (0, 0, 0)) raises. Returns a float64 (n, J, 3) array.
     """
     sk = get_skeleton(skeleton)
     arr = np.asarray(positions, dtype=np.float64)
     if arr.ndim == 3:
-        if arr.shape[1:] != (sk.n_joints, 3):
+        if arr.shape[1:] not in ((sk.n_joints, 3), (sk.n_joints, 4)):
             raise ValueError(
-                f"{name} has shape {arr.shape}; expected (n_frames, {sk.n_joints}, 3)."
+                f"{name} has shape {arr.shape}; expected (n_frames, {sk.n_joints}, 3) positions or "
+                f"(n_frames, {sk.n_joints}, 4) positions and confidence."
             )
-        return arr
-    if arr.ndim == 1:
-        arr = arr[None, :]
-    if arr.ndim != 2:
-        raise ValueError(f"{name} must be 2-D rows or (n, J, 3), got shape {arr.shape}.")
-    skeleton_layout(arr.shape[1], sk)  # raises for a wrong column count
-    return arr[:, : sk.n_position_columns].reshape(arr.shape[0], sk.n_joints, 3)
+        arr = arr[..., :3]
+    else:
+        if arr.ndim == 1:
+            arr = arr[None, :]
+        if arr.ndim != 2:
+            raise ValueError(f"{name} must be 2-D rows or (n, J, 3), got shape {arr.shape}.")
+        skeleton_layout(arr.shape[1], sk)  # raises for a wrong column count
+        arr = arr[:, : sk.n_position_columns].reshape(arr.shape[0], sk.n_joints, 3)
+    check_lost_frames(arr, name=name)
+    return arr
 
 
 @fill_doc
@@ -261,8 +275,10 @@ def validate_skeleton_data(
 ):
     """``validate_data`` for skeleton rows: layout, confidences and missing joints.
 
-    NaN joint coordinates are imputed and flagged (see :mod:`skpose._missing`);
-    infinite values, NaN targets and malformed rows raise ValueError.
+    The forgiving-input rules below apply first (joint arrays, 3 J / 4 J
+    columns after fitting, untracked (0, 0, 0) joints); then NaN joint
+    coordinates are imputed and flagged (see :mod:`skpose._missing`);
+    infinite values, NaN targets, lost frames and malformed rows raise ValueError.
 
     Returns ``X`` (imputed, float64), or ``(X, y)`` when ``y`` is given (a
     ``y`` of None then raises scikit-learn's "requires y" error).
@@ -279,10 +295,154 @@ def validate_skeleton_data(
         if np.isinf(X).any():
             raise ValueError("Input X contains infinity or a value too large for dtype('float64').")
     elif only_X:
+        X = conform_skeleton_input(estimator, X, skeleton, reset=reset)
         X = validate_data(estimator, X, reset=reset, ensure_all_finite="allow-nan", **kwargs)
     else:
+        X = conform_skeleton_input(estimator, X, skeleton, reset=reset)
+        y = skeleton_targets(y)
         X, y = validate_data(estimator, X, y, reset=reset, ensure_all_finite="allow-nan", **kwargs)
     has_conf, n_refs = skeleton_layout(X.shape[1], skeleton, allow_references=allow_references)
+    X = mark_untracked_joints(X, skeleton)
     X = impute_missing_joints(X, skeleton, n_position_blocks=1 + n_refs)
     split_skeleton_rows(X, skeleton, allow_references=allow_references)  # confidence range
     return X if only_X else (X, y)
+
+
+# --------------------------------------------------------------------------
+# Forgiving input: the rules of docs/data-format.rst ("Forgiving input"), in
+# one place. validate_skeleton_data applies them for every skeleton estimator;
+# meta-estimators that wrap one (TemporalSmoother) call conform_skeleton_input.
+# --------------------------------------------------------------------------
+
+# Estimators that already said they ignore confidence columns (one warning each).
+_WARNED_CONFIDENCES = weakref.WeakSet()
+
+
+def joint_arrays_to_rows(X, skeleton):
+    """Flat rows from ``(n, J, 3)`` positions or ``(n, J, 4)`` positions and confidence.
+
+    Anything that is not three-dimensional is returned unchanged.
+    """
+    ndim = getattr(X, "ndim", None)
+    if ndim is None and isinstance(X, (list, tuple)):
+        try:
+            ndim = np.ndim(X)
+        except ValueError:  # ragged nested lists: validate_data says what is wrong
+            return X
+    if ndim != 3:
+        return X
+    arr = np.asarray(X)
+    sk = get_skeleton(skeleton)
+    n, J, k = arr.shape
+    if J != sk.n_joints or k not in (3, 4):
+        raise ValueError(
+            f"X has shape {arr.shape}; joint arrays must be (n_frames, {sk.n_joints}, 3) positions or "
+            f"(n_frames, {sk.n_joints}, 4) positions and confidence for skeleton {sk.name!r}."
+        )
+    rows = arr[..., :3].reshape(n, 3 * J)
+    return np.concatenate([rows, arr[..., 3]], axis=1) if k == 4 else rows
+
+
+def skeleton_targets(y):
+    """Ground-truth skeletons as rows: ``(n, J, 3)`` becomes ``(n, 3 J)``; other ``y`` unchanged."""
+    if getattr(y, "ndim", None) != 3 and not (isinstance(y, (list, tuple)) and np.ndim(y) == 3):
+        return y
+    arr = np.asarray(y)
+    if arr.shape[2] != 3:
+        raise ValueError(f"y has shape {arr.shape}; ground-truth joint arrays must be (n_frames, n_joints, 3).")
+    return arr.reshape(arr.shape[0], -1)
+
+
+def conform_columns(estimator, X, skeleton):
+    """``X`` with the column layout the fitted ``estimator`` saw: positions only, or with confidences.
+
+    ``3 J`` columns after fitting on ``4 J`` get confidence 1 ("all joints
+    tracked"); ``4 J`` after ``3 J`` lose their confidences, with a warning
+    the first time for each estimator. Other mismatches and DataFrames are
+    returned unchanged (``validate_data`` reports them).
+    """
+    n_fit = getattr(estimator, "n_features_in_", None)
+    shape = getattr(X, "shape", None)
+    if n_fit is None or shape is None or len(shape) != 2 or shape[1] == n_fit or hasattr(X, "columns"):
+        return X
+    sk = get_skeleton(skeleton)
+    try:
+        fit_conf, fit_refs = skeleton_layout(n_fit, sk, allow_references=True)
+        has_conf, refs = skeleton_layout(shape[1], sk, allow_references=True)
+    except ValueError:
+        return X
+    if refs != fit_refs or has_conf == fit_conf:
+        return X
+    arr = np.asarray(X)
+    p, J = sk.n_position_columns, sk.n_joints
+    if fit_conf:
+        return np.concatenate([arr[:, :p], np.ones((arr.shape[0], J)), arr[:, p:]], axis=1)
+    if estimator not in _WARNED_CONFIDENCES:
+        _WARNED_CONFIDENCES.add(estimator)
+        warnings.warn(
+            f"{type(estimator).__name__} was fitted on {n_fit}-column rows (joint positions only); "
+            f"the {J} confidence columns of X are ignored.",
+            UserWarning,
+            stacklevel=4,
+        )
+    return np.concatenate([arr[:, :p], arr[:, p + J :]], axis=1)
+
+
+def conform_skeleton_input(estimator, X, skeleton, *, reset):
+    """Joint arrays to rows and, after fitting, 3 J / 4 J columns to the fitted layout.
+
+    ``skeleton=None`` (an estimator that does not take skeleton rows) returns ``X``.
+    """
+    if skeleton is None:
+        return X
+    X = joint_arrays_to_rows(X, skeleton)
+    return X if reset else conform_columns(estimator, X, skeleton)
+
+
+def mark_untracked_joints(X, skeleton):
+    """Joints of the first skeleton at exactly (0, 0, 0) become NaN: trackers' mark of an untracked joint.
+
+    Returns ``X`` itself when there is none (one pass over the positions), a copy otherwise.
+    """
+    sk = get_skeleton(skeleton)
+    p = sk.n_position_columns
+    if X[:, :p].all():  # no coordinate is exactly 0: the common case
+        return X
+    untracked = ~X[:, :p].reshape(-1, sk.n_joints, 3).any(axis=2)
+    if not untracked.any():
+        return X
+    X = np.array(X, dtype=np.float64)
+    rows, joints = np.nonzero(untracked)
+    for axis in range(3):
+        X[rows, 3 * joints + axis] = np.nan
+    return X
+
+
+def check_lost_frames(positions, *, name="X"):
+    """Raise for a frame whose every joint is at exactly (0, 0, 0): the tracker lost the person."""
+    lost = np.flatnonzero(~positions.reshape(positions.shape[0], -1).any(axis=1)) if positions.size else []
+    if len(lost):
+        raise ValueError(
+            f"{len(lost)} row(s) of {name} are lost frames, every joint at (0, 0, 0), e.g. row {lost[0]}; "
+            "there is no skeleton to use: drop lost frames first (a reader's `tracked` is False for them)."
+        )
+
+
+def skeleton_of(estimator):
+    """The :class:`~skpose.Skeleton` whose rows ``estimator`` takes, or None.
+
+    The fitted ``skeleton_``, else the ``skeleton`` parameter of the estimator,
+    of a Pipeline's first step, or the nearest one among the nested parameters
+    of a meta-estimator.
+    """
+    fitted = getattr(estimator, "skeleton_", None)
+    if fitted is not None:
+        return get_skeleton(fitted)
+    steps = getattr(estimator, "steps", None)
+    if isinstance(steps, list) and steps:
+        return skeleton_of(steps[0][1])
+    if not hasattr(estimator, "get_params"):
+        return None
+    params = estimator.get_params(deep=True)
+    keys = sorted((k for k in params if k.rsplit("__", 1)[-1] == "skeleton"), key=lambda k: k.count("__"))
+    return get_skeleton(params[keys[0]]) if keys else None

@@ -90,7 +90,7 @@ def sum_joint_errors(y_true, y_pred, *, skeleton="kinect20"):
     --------
     >>> import numpy as np
     >>> from skpose.metrics import sum_joint_errors
-    >>> gt = np.zeros((1, 60)); ct = gt.copy(); ct[0, 0] = 0.3
+    >>> gt = np.ones((1, 60)); ct = gt.copy(); ct[0, 0] += 0.3
     >>> sum_joint_errors(gt, ct)
     array([0.3])
     """

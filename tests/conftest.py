@@ -14,4 +14,5 @@ def toy():
 
 @pytest.fixture(scope="session")
 def template_row():
-    return flatten_skeleton(KINECT20.template[None], np.ones((1, 20)))
+    # in front of the sensor: a joint at (0, 0, 0) would be untracked (docs/data-format.rst)
+    return flatten_skeleton(KINECT20.template[None] + [0.0, 0.0, 2.5], np.ones((1, 20)))

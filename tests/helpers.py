@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from skpose import KINECT20
+from skpose import KINECT20, get_skeleton
 
 SHARED_DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
 
@@ -27,13 +27,19 @@ def _yaw(angle):
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def toy_skeletons(n_frames=60, n_sequences=3, random_state=0):
+def toy_skeletons(n_frames=60, n_sequences=3, random_state=0, skeleton=KINECT20):
     """Random rigid poses of the template with a pose-dependent, systematic error.
 
-    Returns ``X`` (n, 80), ``y`` (n, 60), ``tags`` (n,), ``groups`` (n,).
+    Returns ``X`` (n, 4 J), ``y`` (n, 3 J), ``tags`` (n,), ``groups`` (n,). The
+    systematic error pulls the left arm beyond the shoulder (template x < -0.2:
+    elbow, wrist, hand and, on 25/32-joint skeletons, the hand tip and thumb)
+    toward joint 1 in side views and flags it inferred.
     """
+    sk = get_skeleton(skeleton)
     rng = np.random.default_rng(random_state)
-    T = KINECT20.template
+    T = sk.template
+    J = sk.n_joints
+    arm_joints = np.flatnonzero(T[:, 0] < -0.2)
     X, Y, tags, groups = [], [], [], []
     for g in range(n_sequences):
         scale = rng.uniform(0.85, 1.15)
@@ -43,15 +49,15 @@ def toy_skeletons(n_frames=60, n_sequences=3, random_state=0):
         arm = np.sin(np.pi * t)[:, None] * np.array([0.0, 0.3, -0.2])
         for i in range(n_frames):
             gt = scale * T.copy()
-            gt[5:8] += scale * arm[i] * np.array([1.0, 1.0, 1.0])[None]
+            gt[arm_joints] += scale * arm[i] * np.array([1.0, 1.0, 1.0])[None]
             gt = gt @ _yaw(yaw[i]).T + offset
             st = gt.copy()
-            conf = np.ones(20)
+            conf = np.ones(J)
             side = abs(np.sin(yaw[i]))
             # systematic: side views pull the far arm toward the body and flag it
             if side > 0.6:
-                st[5:8] += (gt[1] - gt[5:8]) * 0.4
-                conf[5:8] = 0.0
+                st[arm_joints] += (gt[1] - gt[arm_joints]) * 0.4
+                conf[arm_joints] = 0.0
             st += rng.normal(scale=0.01, size=st.shape)
             X.append(np.concatenate([st.ravel(), conf]))
             Y.append(gt.ravel())

@@ -15,6 +15,7 @@ import inspect
 import io
 import pickle
 import warnings
+from typing import NamedTuple
 
 import joblib
 import numpy as np
@@ -225,7 +226,29 @@ def test_synthetic_rows_are_rejected_with_a_clear_message(cls):
 # The skeleton-data twins of sklearn's checks.
 # --------------------------------------------------------------------------
 
-_X, _Y, _TAGS, _G = toy_skeletons(n_frames=25, n_sequences=4, random_state=3)
+class SkeletonData(NamedTuple):
+    """Toy skeleton rows for the twins: X (n, 4 J), Y (n, 3 J), G (n,), the skeleton's name and J."""
+
+    X: np.ndarray
+    Y: np.ndarray
+    G: np.ndarray
+    skeleton: str
+    J: int
+
+
+def _toy(skeleton, n_frames):
+    X, Y, _, G = toy_skeletons(n_frames=n_frames, n_sequences=4, random_state=3, skeleton=skeleton)
+    return SkeletonData(X, Y, G, skeleton, skpose.get_skeleton(skeleton).n_joints)
+
+
+# Every twin runs on the Kinect v1 layout and on a 25-joint (Kinect v2) one, smaller to stay fast.
+DATASETS = {"kinect20": _toy("kinect20", 25), "kinect25": _toy("kinect25", 16)}
+
+
+def on_skeleton(est, skeleton):
+    """``est`` with every (nested) ``skeleton`` parameter set to ``skeleton``."""
+    keys = [k for k in est.get_params(deep=True) if k.rsplit("__", 1)[-1] == "skeleton"]
+    return est.set_params(**{k: skeleton for k in keys})
 
 
 def _is_sequence_model(est):
@@ -233,7 +256,10 @@ def _is_sequence_model(est):
     return "groups" in inspect.signature(method).parameters
 
 
-def _fit(est, X=_X, y=_Y, groups=_G):
+def _fit(est, d, X=None, y=None, groups=None):
+    X = d.X if X is None else X
+    y = d.Y if y is None else y
+    groups = d.G if groups is None else groups
     if not is_regressor(est):
         return est.fit(X)
     if _is_sequence_model(est):
@@ -241,7 +267,9 @@ def _fit(est, X=_X, y=_Y, groups=_G):
     return est.fit(X, y)
 
 
-def _out(est, X=_X, groups=_G):
+def _out(est, d, X=None, groups=None):
+    X = d.X if X is None else X
+    groups = d.G if groups is None else groups
     if hasattr(est, "predict"):
         if _is_sequence_model(est):
             return est.predict(X, groups=groups)
@@ -253,208 +281,241 @@ def _assert_same(a, b):
     np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
 
 
-def _twin_fit_returns_self(est):
-    assert _fit(est) is est
-    out = np.asarray(_out(est))
-    assert out.shape[0] == _X.shape[0] and np.all(np.isfinite(out))
+def _twin_fit_returns_self(est, d):
+    assert _fit(est, d) is est
+    out = np.asarray(_out(est, d))
+    assert out.shape[0] == d.X.shape[0] and np.all(np.isfinite(out))
     if is_regressor(est):
-        assert out.shape == _Y.shape
+        assert out.shape == d.Y.shape
 
 
-def _twin_params_not_overwritten(est):
+def _twin_params_not_overwritten(est, d):
     before = joblib.hash(est.get_params(deep=True))
-    _fit(est)
+    _fit(est, d)
     assert joblib.hash(est.get_params(deep=True)) == before
     public = [k for k in vars(est) if not k.startswith("_")]
     init = set(inspect.signature(type(est).__init__).parameters) - {"self"}
     assert all(k in init or k.endswith("_") for k in public)
 
 
-def _twin_pickle_roundtrip(est):
-    _fit(est)
-    ref = _out(est)
-    _assert_same(_out(pickle.loads(pickle.dumps(est))), ref)
+def _twin_pickle_roundtrip(est, d):
+    _fit(est, d)
+    ref = _out(est, d)
+    _assert_same(_out(pickle.loads(pickle.dumps(est)), d), ref)
     buf = io.BytesIO()
     joblib.dump(est, buf)
     buf.seek(0)
-    _assert_same(_out(joblib.load(buf)), ref)
+    _assert_same(_out(joblib.load(buf), d), ref)
 
 
-def _twin_clone(est):
-    _fit(est)
+def _twin_clone(est, d):
+    _fit(est, d)
     fresh = clone(est)
     assert not [k for k in vars(fresh) if k.endswith("_") and not k.startswith("_")]
     assert joblib.hash(fresh.get_params()) == joblib.hash(est.get_params())
 
 
-def _twin_fit_idempotent(est):
-    a = np.array(_out(_fit(est)), copy=True)
-    _assert_same(_out(_fit(est)), a)
+def _twin_fit_idempotent(est, d):
+    a = np.array(_out(_fit(est, d), d), copy=True)
+    _assert_same(_out(_fit(est, d), d), a)
 
 
-def _twin_subset_invariance(est):
-    _fit(est)
-    full = np.asarray(_out(est))
+def _twin_subset_invariance(est, d):
+    _fit(est, d)
+    full = np.asarray(_out(est, d))
     if _is_sequence_model(est):
-        rows = np.flatnonzero(_G == _G[0])
-        part = np.asarray(_out(est, _X[rows], _G[rows]))
+        rows = np.flatnonzero(d.G == d.G[0])
+        part = np.asarray(_out(est, d, d.X[rows], d.G[rows]))
     else:
         rows = np.arange(10, 30)
-        part = np.asarray(_out(est, _X[rows]))
+        part = np.asarray(_out(est, d, d.X[rows]))
     np.testing.assert_allclose(part, full[rows], rtol=1e-12, atol=1e-12)
 
 
-def _twin_sample_order_invariance(est):
-    _fit(est)
-    full = np.asarray(_out(est))
+def _twin_sample_order_invariance(est, d):
+    _fit(est, d)
+    full = np.asarray(_out(est, d))
     if _is_sequence_model(est):
         # whole sequences may come in any order; rows within each keep time order
-        order = np.concatenate([np.flatnonzero(_G == g) for g in np.unique(_G)[::-1]])
+        order = np.concatenate([np.flatnonzero(d.G == g) for g in np.unique(d.G)[::-1]])
     else:
-        order = np.random.default_rng(0).permutation(_X.shape[0])
-    np.testing.assert_allclose(
-        np.asarray(_out(est, _X[order], _G[order])) if _is_sequence_model(est) else np.asarray(_out(est, _X[order])),
-        full[order],
-        rtol=1e-12,
-        atol=1e-12,
-    )
+        order = np.random.default_rng(0).permutation(d.X.shape[0])
+    np.testing.assert_allclose(np.asarray(_out(est, d, d.X[order], d.G[order])), full[order], rtol=1e-12, atol=1e-12)
 
 
-def _twin_dtypes(est):
-    ref = np.asarray(_out(_fit(clone(est))))
-    for X in (_X.astype(np.float32), np.round(_X).astype(np.int64)):
-        out = np.asarray(_out(_fit(clone(est), X=X), X=X))
+def _twin_dtypes(est, d):
+    ref = np.asarray(_out(_fit(clone(est), d), d))
+    for X in (d.X.astype(np.float32), np.round(d.X).astype(np.int64)):
+        out = np.asarray(_out(_fit(clone(est), d, X=X), d, X=X))
         assert out.shape == ref.shape and np.all(np.isfinite(out))
         if hasattr(est, "transform") and not hasattr(est, "predict"):
             assert out.dtype == np.float64
 
 
-def _twin_readonly_input(est):
-    X = _X.copy()
+def _twin_readonly_input(est, d):
+    X = d.X.copy()
     X.setflags(write=False)
-    y = _Y.copy()
+    y = d.Y.copy()
     y.setflags(write=False)
-    a = np.asarray(_out(_fit(clone(est), X=X, y=y), X=X))
-    _assert_same(a, _out(_fit(clone(est))))
+    a = np.asarray(_out(_fit(clone(est), d, X=X, y=y), d, X=X))
+    _assert_same(a, _out(_fit(clone(est), d), d))
 
 
-def _twin_f_contiguous(est):
-    X = np.asfortranarray(_X)
-    _assert_same(_out(_fit(clone(est), X=X), X=X), _out(_fit(clone(est))))
+def _twin_f_contiguous(est, d):
+    X = np.asfortranarray(d.X)
+    _assert_same(_out(_fit(clone(est), d, X=X), d, X=X), _out(_fit(clone(est), d), d))
 
 
-def _twin_list_input(est):
-    _assert_same(_out(_fit(clone(est), X=_X.tolist(), y=_Y.tolist()), X=_X.tolist()), _out(_fit(clone(est))))
+def _twin_list_input(est, d):
+    _assert_same(
+        _out(_fit(clone(est), d, X=d.X.tolist(), y=d.Y.tolist()), d, X=d.X.tolist()), _out(_fit(clone(est), d), d)
+    )
 
 
-def _twin_missing_and_inf(est):
-    """NaN joints are imputed (docs: missing joints); inf and empty frames are errors."""
-    X = _X.copy()
-    X[3, 21:24] = np.nan  # joint 7 (HandLeft) dropped by the tracker
-    fitted = _fit(clone(est), X=X)
-    out = np.asarray(_out(fitted, X=X))
+def _twin_missing_and_inf(est, d):
+    """NaN and (0, 0, 0) joints are imputed (docs: forgiving input); inf and lost frames are errors."""
+    p = 3 * d.J
+    X = d.X.copy()
+    X[3, 21:24] = np.nan  # joint 7 dropped by the tracker
+    X[4, 24:27] = 0.0  # joint 8 reported untracked, the Kinect SDK way
+    fitted = _fit(clone(est), d, X=X)
+    out = np.asarray(_out(fitted, d, X=X))
     assert np.all(np.isfinite(out))
-    ref = _fit(clone(est))
-    assert np.all(np.isfinite(np.asarray(_out(ref, X=X))))
-    bad = _X.copy()
+    ref = _fit(clone(est), d)
+    assert np.all(np.isfinite(np.asarray(_out(ref, d, X=X))))
+    as_nan = X.copy()
+    as_nan[4, 24:27] = np.nan
+    _assert_same(_out(ref, d, X=X), _out(ref, d, X=as_nan))  # a (0, 0, 0) joint is a NaN joint
+    bad = d.X.copy()
     bad[3, 7] = np.inf
     with pytest.raises(ValueError, match="infinity|inf"):
-        _fit(clone(est), X=bad)
+        _fit(clone(est), d, X=bad)
     with pytest.raises(ValueError, match="infinity|inf"):
-        _out(ref, X=bad)
-    lost = _X.copy()
-    lost[5, :60] = np.nan
-    with pytest.raises(ValueError, match="every joint missing"):
-        _out(ref, X=lost)
-    conf = _X.copy()
-    conf[2, 65] = np.nan
+        _out(ref, d, X=bad)
+    for value in (np.nan, 0.0):  # a lost frame, as NaN or as the trackers' zeros
+        lost = d.X.copy()
+        lost[5, :p] = value
+        with pytest.raises(ValueError, match="every joint missing"):
+            _out(ref, d, X=lost)
+    conf = d.X.copy()
+    conf[2, p + 5] = np.nan
     with pytest.raises(ValueError, match="NaN confidences"):
-        _out(ref, X=conf)
+        _out(ref, d, X=conf)
     if get_tags(est).target_tags.required:
-        y = _Y.copy()
+        y = d.Y.copy()
         y[0, 0] = np.nan
         with pytest.raises(ValueError, match="NaN"):
-            _fit(clone(est), y=y)
+            _fit(clone(est), d, y=y)
 
 
-def _twin_n_features_in(est):
-    _fit(est)
-    assert est.n_features_in_ == _X.shape[1]
+def _twin_n_features_in(est, d):
+    _fit(est, d)
+    p = 3 * d.J
+    assert est.n_features_in_ == d.X.shape[1]
     with pytest.raises(ValueError, match="features|columns"):
-        _out(est, X=_X[:, :60])
+        _out(est, d, X=d.X[:, : p - 3])
+    # 3 J columns after fitting on 4 J: all joints tracked (docs: forgiving input)
+    tracked = d.X.copy()
+    tracked[:, p:] = 1.0
+    _assert_same(_out(est, d, X=d.X[:, :p]), _out(est, d, X=tracked))
 
 
-def _twin_dict_unchanged(est):
-    _fit(est)
+def _twin_joint_arrays(est, d):
+    """(n, J, 3) and (n, J, 4) arrays are the same frames as their flat rows (docs: forgiving input)."""
+    p, n = 3 * d.J, d.X.shape[0]
+    positions = d.X[:, :p].reshape(n, d.J, 3)
+    with_conf = np.concatenate([positions, d.X[:, p:, None]], axis=2)
+    fitted = _fit(clone(est), d, X=with_conf, y=d.Y.reshape(n, d.J, 3))
+    assert fitted.n_features_in_ == d.X.shape[1]
+    ref = _fit(clone(est), d)
+    _assert_same(_out(fitted, d, X=with_conf), _out(ref, d))
+    _assert_same(_out(ref, d, X=positions), _out(ref, d, X=d.X[:, :p]))
+
+
+def _twin_confidences_ignored_after_positions(est, d):
+    """4 J columns after fitting on 3 J: confidences ignored, said in one warning (docs: forgiving input)."""
+    p = 3 * d.J
+    est = _fit(clone(est), d, X=d.X[:, :p])
+    with pytest.warns(UserWarning, match="confidence columns of X are ignored"):
+        out = _out(est, d)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _assert_same(_out(est, d), out)  # said once per estimator
+    _assert_same(out, _out(est, d, X=d.X[:, :p]))
+
+
+def _twin_dict_unchanged(est, d):
+    _fit(est, d)
     before = joblib.hash(vars(est))
-    _out(est)
+    _out(est, d)
     assert joblib.hash(vars(est)) == before
 
 
-def _twin_pipeline_consistency(est):
-    _fit(est)
+def _twin_pipeline_consistency(est, d):
+    _fit(est, d)
     pipe = make_pipeline(clone(est))
     if is_regressor(est) and _is_sequence_model(est):
         pytest.skip("sequence models in a Pipeline need metadata routing (tested in test_temporal)")
-    _fit(pipe)
-    _assert_same(_out(pipe) if hasattr(pipe, "predict") and is_regressor(est) else pipe.transform(_X), _out(est))
+    _fit(pipe, d)
+    _assert_same(_out(pipe, d) if hasattr(pipe, "predict") and is_regressor(est) else pipe.transform(d.X), _out(est, d))
 
 
-def _twin_one_sample(est):
-    _fit(est)
-    out = np.asarray(_out(est, X=_X[:1], groups=_G[:1]) if _is_sequence_model(est) else _out(est, X=_X[:1]))
+def _twin_one_sample(est, d):
+    _fit(est, d)
+    out = np.asarray(_out(est, d, X=d.X[:1], groups=d.G[:1]))
     assert out.shape[0] == 1 and np.all(np.isfinite(out))
 
 
-def _twin_empty_input(est):
+def _twin_empty_input(est, d):
     with pytest.raises(ValueError, match="0 sample|empty"):
-        _fit(clone(est), X=_X[:0], y=_Y[:0], groups=_G[:0])
+        _fit(clone(est), d, X=d.X[:0], y=d.Y[:0], groups=d.G[:0])
 
 
-def _twin_wrong_columns(est):
-    for n_cols in (59, 61, 1):
+def _twin_wrong_columns(est, d):
+    p = 3 * d.J
+    for n_cols in (p - 1, p + 1, 1):
         with pytest.raises(ValueError, match=f"{n_cols} columns"):
-            _fit(clone(est), X=np.zeros((5, n_cols)), y=_Y[:5], groups=_G[:5])
+            _fit(clone(est), d, X=np.ones((5, n_cols)), y=d.Y[:5], groups=d.G[:5])
 
 
-def _twin_predict_1d_rejected(est):
-    _fit(est)
+def _twin_predict_1d_rejected(est, d):
+    _fit(est, d)
     with pytest.raises(ValueError, match="2D|2-D"):
         if hasattr(est, "predict"):
-            est.predict(_X[0])
+            est.predict(d.X[0])
         else:
-            est.transform(_X[0])
+            est.transform(d.X[0])
 
 
-def _twin_fit_transform_consistent(est):
+def _twin_fit_transform_consistent(est, d):
     if not hasattr(est, "transform"):
         pytest.skip("not a transformer")
-    _assert_same(clone(est).fit_transform(_X), clone(est).fit(_X).transform(_X))
+    _assert_same(clone(est).fit_transform(d.X), clone(est).fit(d.X).transform(d.X))
 
 
-def _twin_set_output_pandas(est):
+def _twin_set_output_pandas(est, d):
     if not hasattr(est, "transform"):
         pytest.skip("not a transformer")
     pd = pytest.importorskip("pandas")
-    out = clone(est).set_output(transform="pandas").fit(_X).transform(_X)
+    out = clone(est).set_output(transform="pandas").fit(d.X).transform(d.X)
     assert isinstance(out, pd.DataFrame)
-    assert list(out.columns) == list(clone(est).fit(_X).get_feature_names_out())
+    assert list(out.columns) == list(clone(est).fit(d.X).get_feature_names_out())
 
 
-def _twin_feature_names_out(est):
+def _twin_feature_names_out(est, d):
     if not hasattr(est, "get_feature_names_out"):
         pytest.skip("no get_feature_names_out")
-    names = clone(est).fit(_X).get_feature_names_out()
-    assert len(names) == clone(est).fit_transform(_X).shape[1] and len(set(names)) == len(names)
+    names = clone(est).fit(d.X).get_feature_names_out()
+    assert len(names) == clone(est).fit_transform(d.X).shape[1] and len(set(names)) == len(names)
 
 
-def _twin_feature_names_in(est):
+def _twin_feature_names_in(est, d):
     pd = pytest.importorskip("pandas")
-    df = pd.DataFrame(_X, columns=[f"c{i}" for i in range(_X.shape[1])])
-    fitted = _fit(clone(est), X=df)
+    df = pd.DataFrame(d.X, columns=[f"c{i}" for i in range(d.X.shape[1])])
+    fitted = _fit(clone(est), d, X=df)
     assert list(fitted.feature_names_in_) == list(df.columns)
     with pytest.warns(UserWarning, match="feature names"):
-        _out(fitted, X=_X)
+        _out(fitted, d, X=d.X)
 
 
 SKELETON_API = {
@@ -464,7 +525,21 @@ missing = set(SKELETON_ROW_CHECKS.values()) - set(SKELETON_API)
 assert not missing, f"sklearn checks mapped to twins that do not exist: {missing}"
 
 
+@pytest.mark.parametrize("skeleton", sorted(DATASETS))
 @pytest.mark.parametrize("check", sorted(SKELETON_API), ids=str)
 @pytest.mark.parametrize("cls", SKELETON_ESTIMATORS, ids=lambda c: c.__name__)
-def test_skeleton_api(cls, check):
-    SKELETON_API[check](fast_instance(cls))
+def test_skeleton_api(cls, check, skeleton):
+    SKELETON_API[check](on_skeleton(fast_instance(cls), skeleton), DATASETS[skeleton])
+
+
+@pytest.mark.parametrize("cls", SKELETON_ESTIMATORS, ids=lambda c: c.__name__)
+def test_32_joint_smoke(cls):
+    """Every skeleton estimator fits, predicts and streams on the 32-joint Azure Kinect skeleton."""
+    d = _toy("azure32", 10)
+    est = _fit(on_skeleton(fast_instance(cls), "azure32"), d)
+    out = np.asarray(_out(est, d))
+    assert out.shape[0] == d.X.shape[0] and np.all(np.isfinite(out))
+    if hasattr(est, "stream") and getattr(est, "mode", "causal") == "causal":
+        live = est.stream()
+        rows = d.X[d.G == d.G[0]]
+        np.testing.assert_allclose([live.update(x) for x in rows], out[d.G == d.G[0]], rtol=1e-12, atol=1e-12)

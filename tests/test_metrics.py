@@ -52,11 +52,13 @@ def test_bone_length_cv():
 
 def test_errors():
     with pytest.raises(ValueError, match="5 frames but y_pred has 4"):
-        mean_sum_joint_error(np.zeros((5, 60)), np.zeros((4, 60)))
+        mean_sum_joint_error(np.ones((5, 60)), np.ones((4, 60)))
     with pytest.raises(ValueError, match="59 columns"):
-        sum_joint_errors(np.zeros((5, 59)), np.zeros((5, 59)))
+        sum_joint_errors(np.ones((5, 59)), np.ones((5, 59)))
     with pytest.raises(ValueError, match="NaN"):
-        sum_joint_errors(np.full((1, 60), np.nan), np.zeros((1, 60)))
+        sum_joint_errors(np.full((1, 60), np.nan), np.ones((1, 60)))
+    with pytest.raises(ValueError, match="lost frames"):
+        sum_joint_errors(np.ones((2, 60)), np.zeros((2, 60)))
     with pytest.raises(ValueError, match="empty"):
         mean_sum_joint_error(np.zeros((0, 60)), np.zeros((0, 60)))
 

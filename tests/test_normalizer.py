@@ -42,7 +42,7 @@ def test_zero_length_bone_gives_zero_vector():
     j = KINECT20.index("HandLeft")
     assert np.all(H[0, 3 * (j - 1) : 3 * j] == 0.0)
     assert np.all(np.isfinite(H))
-    assert np.all(bone_directions(np.zeros((2, 20, 3)), KINECT20) == 0.0)
+    assert np.all(bone_directions(np.ones((2, 20, 3)), KINECT20) == 0.0)
 
 
 def test_reference_skeletons_are_appended(toy):
@@ -68,7 +68,7 @@ def test_errors(toy):
         SkeletonNormalizer().fit(bad)
     norm = SkeletonNormalizer().fit(X)
     with pytest.raises(ValueError, match="features"):
-        norm.transform(X[:, :60])
+        norm.transform(X[:, :57])
 
 
 def test_set_output_pandas(toy):

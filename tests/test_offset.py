@@ -140,7 +140,7 @@ def test_fit_errors():
     with pytest.raises(ValueError, match=r"y has shape \(10, 59\)"):
         OffsetForestRegressor(n_estimators=2).fit(X[:10], Y[:10, :59])
     bad = X[:10].copy()
-    bad[3, :60] = 0.0  # all joints at one point: lambda(ST) = 0
+    bad[3, :60] = np.tile(bad[3, :3], 20)  # all joints at one point: lambda(ST) = 0
     with pytest.raises(ValueError, match="zero scale.*row 3"):
         OffsetForestRegressor(n_estimators=2).fit(bad, Y[:10])
     model = OffsetForestRegressor(n_estimators=2, random_state=0).fit(X, Y)

@@ -58,8 +58,11 @@ def test_extreme_and_degenerate_inputs_give_finite_answers(model):
 
 def test_degenerate_training_rows_are_refused():
     bad = X.copy()
-    bad[4, :60] = 0.0
+    bad[4, :60] = np.tile(bad[4, :3], 20)  # every joint at one point
     with pytest.raises(ValueError, match="zero scale"):
+        OffsetForestRegressor(n_estimators=2).fit(bad, Y)
+    bad[4, :60] = 0.0  # every joint at (0, 0, 0): a lost frame
+    with pytest.raises(ValueError, match="lost frames"):
         OffsetForestRegressor(n_estimators=2).fit(bad, Y)
 
 

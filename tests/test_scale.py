@@ -79,7 +79,22 @@ def test_matches_literal_equations_on_noisy_frames():
 
 
 def test_degenerate_skeleton_has_zero_scale():
-    assert skeleton_scale(np.zeros((2, 60))).tolist() == [0.0, 0.0]
+    # every joint at one point in front of the sensor (all zeros would be a lost frame)
+    assert skeleton_scale(np.tile([0.1, 0.2, 2.5], (2, 20))).tolist() == [0.0, 0.0]
+
+
+def test_lost_frame_is_refused_like_a_nan_frame():
+    """Forgiving input: a frame with every joint at (0, 0, 0) is a lost frame."""
+    X = flatten_skeleton(np.stack([KINECT20.template + [0, 0, 2.5], np.zeros((20, 3))]))
+    with pytest.raises(ValueError, match=r"lost frames.*row 1"):
+        skeleton_scale(X)
+
+
+def test_joint_arrays_with_a_confidence_channel():
+    """Forgiving input: (n, J, 4) arrays, the fourth channel confidence, are accepted."""
+    pos = 1.3 * KINECT20.template[None] + [0.0, 0.0, 2.5]
+    with_conf = np.concatenate([pos, np.zeros((1, 20, 1))], axis=2)
+    assert skeleton_scale(with_conf)[0] == pytest.approx(1.3)
 
 
 def test_errors():

@@ -75,7 +75,7 @@ def test_skeleton_validation(kwargs, match):
 
 def test_get_skeleton_errors():
     with pytest.raises(ValueError, match="Unknown skeleton"):
-        get_skeleton("kinect25")
+        get_skeleton("kinect26")
     with pytest.raises(TypeError):
         get_skeleton(3)
 
