@@ -73,6 +73,7 @@ from ._nearest import NearestExemplarRegressor
 from ._normalizer import SkeletonNormalizer, bone_directions
 from ._offset import OffsetRegressor
 from ._causal import CausalStream
+from ._model_file import load_model, save_model
 from ._temporal import TemporalSmoother
 from ._scale import skeleton_scale
 from ._skeleton import KINECT20, Skeleton, get_skeleton, register_skeleton
@@ -104,8 +105,10 @@ __all__ = [
     "datasets",
     "flatten_skeleton",
     "get_skeleton",
+    "load_model",
     "metrics",
     "register_skeleton",
+    "save_model",
     "show_versions",
     "skeleton_scale",
     "unflatten_skeleton",

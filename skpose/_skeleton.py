@@ -335,6 +335,11 @@ def register_skeleton(skeleton):
     return skeleton
 
 
+def registered_skeletons():
+    """Every registered :class:`Skeleton`, by name (``{"kinect20": KINECT20, ...}``)."""
+    return dict(_REGISTRY)
+
+
 def get_skeleton(skeleton):
     """Resolve a ``skeleton`` parameter (a registered name or an instance).
 

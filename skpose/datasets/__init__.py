@@ -1,41 +1,71 @@
 """Data for skpose: a golf-swing / throw generator with a Kinect v1 error simulator,
-the paper's splits, and readers for real recordings. Everything returns
-:class:`sklearn.utils.Bunch` objects in the layout of ``docs/data-format.rst``.
+the paper's splits, readers for real recordings and writers for corrected ones.
+Everything returns :class:`sklearn.utils.Bunch` objects in the layout of
+``docs/data-format.rst``.
 
 One module per source, as in :mod:`sklearn.datasets`:
 
 * generated data: :func:`make_swings` (``_generator``), :func:`simulate_kinect`
   (``_kinect``), :func:`load_paper_splits` (``_splits``), :class:`Camera` (``_camera``);
 * tracker text files: :func:`read_msr_action3d`, :func:`read_kinect_sdk_text`,
-  :func:`read_utkinect_labels` (``_tracker_text``);
+  :func:`write_kinect_sdk_text`, :func:`read_utkinect_labels` (``_tracker_text``),
+  :func:`read_kinect_v2_text` (``_kinect_v2``);
+* Azure Kinect body tracking: :func:`read_azure_kinect_json` (``_azure``);
+* skeleton CSV files: :func:`read_csv`, :func:`write_csv` (``_csv``);
+* any recording, format by name or content: :func:`read_recording` (``_recordings``);
+* training sets for ``skpose fit``: :func:`save_training_data`,
+  :func:`load_training_data` (``_training``);
 * motion capture: :func:`read_c3d`, :func:`read_bvh`, :func:`gears_joint_centers`
   (``_mocap``);
 * sensor placement and resampling: :func:`to_sensor_space`, :func:`resample`
   (``_placement``).
 """
 
+from ._azure import AZURE_CONFIDENCE_LEVELS, read_azure_kinect_json
 from ._camera import Camera
+from ._csv import read_csv, write_csv
 from ._generator import make_swings
 from ._kinect import simulate_kinect
+from ._kinect_v2 import KINECT_V2_JOINT_ORDER, read_kinect_v2_text
 from ._mocap import CMU_JOINT_MAP, GEARS_REQUIRED_MARKERS, gears_joint_centers, read_bvh, read_c3d
 from ._placement import resample, to_sensor_space
+from ._recordings import READERS, read_recording
 from ._splits import load_paper_splits
-from ._tracker_text import MSR_JOINT_ORDER, read_kinect_sdk_text, read_msr_action3d, read_utkinect_labels
+from ._tracker_text import (
+    MSR_JOINT_ORDER,
+    read_kinect_sdk_text,
+    read_msr_action3d,
+    read_utkinect_labels,
+    write_kinect_sdk_text,
+)
+from ._training import TRAINING_DATA_VERSION, load_training_data, save_training_data
 
 __all__ = [
+    "AZURE_CONFIDENCE_LEVELS",
     "CMU_JOINT_MAP",
     "Camera",
     "GEARS_REQUIRED_MARKERS",
+    "KINECT_V2_JOINT_ORDER",
     "MSR_JOINT_ORDER",
+    "READERS",
+    "TRAINING_DATA_VERSION",
     "gears_joint_centers",
     "load_paper_splits",
+    "load_training_data",
     "make_swings",
+    "read_azure_kinect_json",
     "read_bvh",
     "read_c3d",
+    "read_csv",
     "read_kinect_sdk_text",
+    "read_kinect_v2_text",
     "read_msr_action3d",
+    "read_recording",
     "read_utkinect_labels",
     "resample",
+    "save_training_data",
     "simulate_kinect",
     "to_sensor_space",
+    "write_csv",
+    "write_kinect_sdk_text",
 ]

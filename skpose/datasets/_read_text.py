@@ -13,6 +13,24 @@ from itertools import chain
 import numpy as np
 
 
+def tracked_frames(positions):
+    """Frames with a skeleton: trackers write all-zero positions when they lost the person.
+
+    A frame whose every joint is zero or NaN (a missing value) is lost too.
+    """
+    positions = np.asarray(positions)
+    gone = (positions == 0) | np.isnan(positions)
+    return ~np.all(gone.reshape(positions.shape[0], -1), axis=1)
+
+
+def frame_rate_from(time):
+    """Frames per second from timestamps in seconds (median step), or None."""
+    if time is None or len(time) < 2:
+        return None
+    step = np.median(np.diff(time))
+    return float(1.0 / step) if np.isfinite(step) and step > 0 else None
+
+
 def file_error(filename, line, message):
     """A ValueError whose text starts with ``"<file>, line <n>: "``."""
     where = f"{filename}, line {line}" if line is not None else f"{filename}"

@@ -1,6 +1,7 @@
-"""Readers for depth-tracker skeleton text files: MSR Action3D and the Kinect SDK text layout.
+"""Depth-tracker skeleton text files: MSR Action3D and the Kinect SDK text layout (read and write).
 
-Both give ``X`` rows of 80 columns in Kinect skeleton space (see ``docs/readers.rst``).
+Both give ``X`` rows of 80 columns in Kinect skeleton space (see ``docs/readers.rst``);
+the SDK text layout also holds other skeletons, ``1 + 3 J`` numbers a line.
 """
 
 from __future__ import annotations
@@ -11,12 +12,19 @@ import re
 import numpy as np
 from sklearn.utils import Bunch
 
-from .._params import PATH, POSITIVE, validate_args
-from .._skeleton import KINECT20
-from .._validation import flatten_skeleton
-from ._read_text import file_error, parse_number_rows, read_lines
+from .._params import PATH, POSITIVE, SKELETON, validate_args
+from .._skeleton import KINECT20, get_skeleton
+from .._validation import flatten_skeleton, joint_arrays_to_rows
+from ._read_text import file_error, parse_number_rows, read_lines, tracked_frames
 
-__all__ = ["read_msr_action3d", "read_kinect_sdk_text", "read_utkinect_labels", "MSR_JOINT_ORDER"]
+__all__ = [
+    "read_msr_action3d",
+    "read_kinect_sdk_text",
+    "write_kinect_sdk_text",
+    "read_utkinect_labels",
+    "MSR_JOINT_ORDER",
+    "KinectTextRows",
+]
 
 #: Joint order inside each 20-line block of an MSR Action3D skeleton file.
 MSR_JOINT_ORDER = (
@@ -128,11 +136,12 @@ def read_msr_action3d(path):
     action, subject, take = _msr_ids(name)
     return Bunch(
         X=flatten_skeleton(frames[..., :3], frames[..., 3]),
-        tracked=_tracked(frames[..., :3]),
+        tracked=tracked_frames(frames[..., :3]),
         frame_ids=np.arange(n),
         time=np.arange(n) / 15.0,
         frame_rate=15.0,
         joint_names=list(KINECT20.joint_names),
+        skeleton=KINECT20.name,
         filename=name,
         action=action,
         subject=subject,
@@ -142,27 +151,32 @@ def read_msr_action3d(path):
     )
 
 
-@validate_args({"path": PATH, "frame_rate": POSITIVE})
-def read_kinect_sdk_text(path, *, frame_rate=30.0):
+@validate_args({"path": PATH, "frame_rate": POSITIVE, "skeleton": SKELETON})
+def read_kinect_sdk_text(path, *, frame_rate=30.0, skeleton="kinect20"):
     """Read a Kinect SDK v1 text skeleton file (UTKinect-Action3D ``joints_*.txt``).
 
     One line a frame: ``frame_id x1 y1 z1 ... x20 y20 z20``, metres, the
     Kinect SDK v1 joint order (= ``KINECT20.joint_names``). The files carry
     no tracking state, so every confidence is 1. Rows keep the file's order:
-    frame ids may repeat (two skeletons for one id) or skip.
+    frame ids may repeat (two skeletons for one id) or skip. Files that
+    :func:`write_kinect_sdk_text` wrote for another skeleton (``1 + 3 J``
+    numbers a line, the skeleton's column order) read with ``skeleton=``.
 
     Parameters
     ----------
     path : str or path-like
     frame_rate : float, default=30.0
         Rate of the frame-id clock, used for ``time = frame_ids / frame_rate``.
+    skeleton : str or Skeleton, default="kinect20"
+        The joints of each line, in column order.
 
     Returns
     -------
     data : :class:`~sklearn.utils.Bunch`
-        ``X`` (n_frames, 80); ``tracked`` (n_frames,) False for all-zero
+        ``X`` (n_frames, 4 J); ``tracked`` (n_frames,) False for all-zero
         frames; ``frame_ids`` (n_frames,) int; ``time``
-        (n_frames,) seconds; ``frame_rate``; ``joint_names``; ``filename``;
+        (n_frames,) seconds; ``frame_rate``; ``joint_names``; ``skeleton``
+        (its name); ``filename``;
         ``sequence`` (``"s01_e01"`` from ``joints_s01_e01.txt``, else None),
         the key into :func:`read_utkinect_labels`; ``DESCR``.
 
@@ -188,28 +202,104 @@ def read_kinect_sdk_text(path, *, frame_rate=30.0):
     >>> float(data.X[:, 60:].min())   # no tracking state in the file
     1.0
     """
+    sk = get_skeleton(skeleton)
     lines, name = read_lines(path)
-    values, line_numbers = parse_number_rows(lines, 1 + 3 * _N, name)
+    values, line_numbers = parse_number_rows(lines, 1 + 3 * sk.n_joints, name)
     if len(values) == 0:
         raise file_error(name, None, "no skeleton lines (empty file)")
     ids = values[:, 0]
     bad = np.flatnonzero((ids != np.round(ids)) | (ids < 0))
     if bad.size:
         raise file_error(name, line_numbers[bad[0]], f"frame id {ids[bad[0]]:g} is not a whole number >= 0")
-    positions = values[:, 1:].reshape(-1, _N, 3)
+    positions = values[:, 1:].reshape(-1, sk.n_joints, 3)
     ids = ids.astype(np.int64)
     match = re.search(r"(s\d+_e\d+)", os.path.basename(name))
     return Bunch(
         X=flatten_skeleton(positions, np.ones(positions.shape[:2])),
-        tracked=_tracked(positions),
+        tracked=tracked_frames(positions),
         frame_ids=ids,
         time=ids / float(frame_rate),
         frame_rate=float(frame_rate),
-        joint_names=list(KINECT20.joint_names),
+        joint_names=list(sk.joint_names),
+        skeleton=sk.name,
         filename=name,
         sequence=match.group(1) if match else None,
         DESCR=_KINECT_TEXT_DESCR,
     )
+
+
+class KinectTextRows:
+    """Writes the Kinect SDK text layout block by block (:func:`write_kinect_sdk_text`, ``skpose correct``).
+
+    Parameters
+    ----------
+    handle : text file
+        Open for writing.
+    skeleton : str or Skeleton
+    decimals : int
+        Digits after the decimal point (metres).
+    """
+
+    def __init__(self, handle, skeleton, decimals=6):
+        self._handle = handle
+        self._sk = get_skeleton(skeleton)
+        self._fmt = " ".join(["%d"] + [f"%.{int(decimals)}f"] * self._sk.n_position_columns)
+
+    def write(self, X, frame_ids):
+        """Append rows: ``X`` positions (``3 J`` or ``4 J`` columns, or joint arrays), ``frame_ids``."""
+        rows = np.asarray(joint_arrays_to_rows(X, self._sk), dtype=np.float64)
+        p = self._sk.n_position_columns
+        if rows.ndim != 2 or rows.shape[1] not in (p, p + self._sk.n_joints):
+            raise ValueError(
+                f"X has shape {rows.shape}; expected {p} or {p + self._sk.n_joints} columns "
+                f"of {self._sk.name!r} skeleton rows."
+            )
+        ids = np.asarray(frame_ids)
+        if ids.shape != (rows.shape[0],):
+            raise ValueError(f"frame_ids has shape {ids.shape}; expected ({rows.shape[0]},), one id per row.")
+        if ids.size and not (np.issubdtype(ids.dtype, np.number) and np.all(ids == np.round(ids))):
+            raise ValueError("frame_ids must be whole numbers.")
+        positions = np.nan_to_num(rows[:, :p], nan=0.0)  # the layout marks a missing joint with zeros
+        block = np.column_stack([ids.astype(np.float64), positions])
+        np.savetxt(self._handle, block, fmt=self._fmt)
+
+
+@validate_args({"path": PATH, "X": ["array-like"], "frame_ids": ["array-like", None], "skeleton": SKELETON})
+def write_kinect_sdk_text(path, X, *, frame_ids=None, skeleton="kinect20"):
+    """Write skeleton rows in the Kinect SDK text layout that :func:`read_kinect_sdk_text` reads.
+
+    One line a frame: ``frame_id x1 y1 z1 ... xJ yJ zJ``, metres with six
+    decimals (1 µm), joints in the skeleton's column order (for KINECT20 the
+    UTKinect-Action3D files' order). The layout has no confidences (they are
+    dropped) and marks a missing joint by zeros: NaN joints are written as
+    ``0 0 0``, and a lost frame as a line of zeros.
+
+    Parameters
+    ----------
+    path : str or path-like
+    X : array-like of shape (n_frames, 3 J), (n_frames, 4 J) or (n_frames, J, 3 or 4)
+    frame_ids : array-like of int of shape (n_frames,), default=None
+        ``None`` numbers the frames 0, 1, ...
+    skeleton : str or Skeleton, default="kinect20"
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import numpy as np
+    >>> from skpose import KINECT20
+    >>> from skpose.datasets import read_kinect_sdk_text, write_kinect_sdk_text
+    >>> X = np.repeat(KINECT20.template.reshape(1, 60) + [0.0, 0.0, 2.5] * 20, 3, axis=0)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = os.path.join(tmp, "joints.txt")
+    ...     write_kinect_sdk_text(path, X, frame_ids=[10, 12, 14])
+    ...     back = read_kinect_sdk_text(path)
+    >>> back.frame_ids.tolist(), bool(np.abs(back.X[:, :60] - X).max() < 1e-6)
+    ([10, 12, 14], True)
+    """
+    rows = np.asarray(joint_arrays_to_rows(X, skeleton), dtype=np.float64)
+    ids = np.arange(rows.shape[0]) if frame_ids is None else np.asarray(frame_ids)
+    with open(path, "w", encoding="utf-8") as handle:
+        KinectTextRows(handle, skeleton).write(rows, ids)
 
 
 @validate_args({"path": PATH})
@@ -270,11 +360,6 @@ def _label_span(fields, name, number):
     except ValueError:
         raise file_error(name, number, f"frame ids must be whole numbers, got {' '.join(fields)!r}") from None
     return first, last
-
-
-def _tracked(positions):
-    """Frames with a skeleton: trackers write all-zero positions when they lost the person."""
-    return ~np.all(positions == 0, axis=(1, 2))
 
 
 def _check_unit_interval(values, line_numbers, name, what):
