@@ -217,9 +217,9 @@ def _correct(args, out):
     from ._progress import ProgressBar
     from .datasets import read_recording
 
-    model = _model_for(args.model)
     out_dir = Path(args.out)
     targets = _output_paths(args.recordings, out_dir, args.format)
+    model = _model_for(args.model)
     out_dir.mkdir(parents=True, exist_ok=True)
     tags = model.tagger is not None
     if tags and args.format == "kinect-text":

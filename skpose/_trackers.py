@@ -10,7 +10,7 @@ with each tracker's own joints placed on it:
 * Kinect v2 trunk joints at the heights the SDK 2.0 tracker gives them in the
   KERAAL sample recordings (medians over their 583 frames, scaled by the
   ratio of the template's leg to the recorded one): SpineMid 0.29 m,
-  SpineShoulder 0.51 m, Neck 0.58 m and Head 0.70 m above the hips;
+  SpineShoulder 0.51 m, Neck 0.58 m and Head 0.72 m above the hips;
 * Azure trunk and face joints where the SDK's joint diagram puts them
   (learn.microsoft.com/azure/kinect-dk/body-joints): navel and chest on the
   spine, the clavicles beside the neck's base, nose, eyes and ears around the
@@ -80,7 +80,7 @@ _KINECT25_NAMES = (
 
 def _kinect25_template():
     body = _body()
-    joints = _on_axis(SpineBase=0.0, SpineMid=0.29, SpineShoulder=0.51, Neck=0.58, Head=0.70)
+    joints = _on_axis(SpineBase=0.0, SpineMid=0.29, SpineShoulder=0.51, Neck=0.58, Head=0.72)
     joints.update(_limbs(body, lambda part, side: part + side))
     return np.array([joints[name] for name in _KINECT25_NAMES])
 
