@@ -15,7 +15,12 @@ Data convention
   shape ``(n_frames,)`` with values in [0, 1].
 * ``groups`` gives one sequence id per row; within a sequence rows are in
   time order.
-* Joints follow the Kinect SDK v1 order (see :data:`KINECT20`).
+* Joints follow the Kinect SDK v1 order (see :data:`KINECT20`); other trackers
+  are other skeletons (:data:`KINECT25`, :data:`AZURE32`) with ``3 J`` /
+  ``4 J`` columns.
+* Forgiving input: ``(n, J, 3)`` / ``(n, J, 4)`` arrays, ``3 J`` columns after
+  fitting on ``4 J`` and back, a joint at (0, 0, 0) untracked, a frame of
+  zeros lost (``_validation``, one place for every estimator).
 
 See ``docs/data-format.rst`` for the full description.
 
@@ -23,7 +28,8 @@ Module structure
 ----------------
 The method, step by step (paper section and equations -> module):
 
-* skeleton model, template, stable joints J_S (Sec. 3.2, Fig. 3a) -> ``_skeleton``
+* skeleton model, template, stable joints J_S (Sec. 3.2, Fig. 3a) -> ``_skeleton``;
+  today's trackers (Kinect v2, Azure Kinect) -> ``_trackers``
 * robust scale lambda(ST) (Eq. 1-2) -> ``_scale``
 * features H(ST), ``SkeletonNormalizer`` (Sec. 3.2) -> ``_normalizer``
 * offsets D = (GT - ST) / lambda and CT = ST + lambda f (Eq. 3, 6), the RFRA and
@@ -39,7 +45,10 @@ The method, step by step (paper section and equations -> module):
 * the paper's baselines: K-SYS -> ``_nearest``, LR -> ``_logistic``, the
   factories -> ``baselines``; classic filters (One Euro, Kinect SDK Holt) -> ``_filters``
 * metrics (Sec. 4.1.1, 4.2.1) -> ``metrics``; figures -> ``plotting``
-* data: generator, simulator, paper splits and readers -> ``datasets``
+* data: generator, simulator, paper splits, readers and writers -> ``datasets``
+* the command line (``skpose demo|fit|correct|info``, ``python -m skpose``) ->
+  ``_cli`` (parser, commands, exit status), ``_correct`` (a recording corrected
+  frame by frame), ``_demo``, ``_progress``; model files -> ``_model_file``
 
 Support modules: row layout and input checks (``_validation``), missing joints
 (``_missing``), folds over sequences and out-of-fold predictions (``_folds``),
@@ -48,16 +57,20 @@ batch-independent reductions (``_reduce``), versions (``_info``).
 
 Where to change what:
 
-* a new skeleton (another tracker's joints): a :class:`Skeleton` in ``_skeleton``
-  (names, parents, template, stable joints), registered by name; nothing else
-  is per-skeleton, but the imputation of missing joints (``_missing``) turns
-  the template by the hips' or shoulders' yaw, found by joint name.
+* a new skeleton (another tracker's joints): a :class:`Skeleton` in ``_trackers``
+  (names, parents before children, a symmetric template, stable joints),
+  registered by name; nothing else is per-skeleton (the imputation's yaw
+  comes from the template's mirror pairs).
+* a new input rule (what estimators accept): ``_validation``, the
+  "forgiving input" section, and its line on ``docs/data-format.rst``.
 * a new temporal energy term: the checklist in the docstring of ``_energy``
   (the term and its majoriser there, its twin in ``_fastpath``, the state it
   needs in ``_temporal``, tests).
 * a new reader: a module per source in ``datasets`` returning the Bunch layout
   of ``docs/data-format.rst`` (errors through ``datasets/_read_text.file_error``),
-  exported from ``datasets/__init__`` and listed in ``docs/readers.rst``.
+  exported from ``datasets/__init__`` and listed in ``docs/readers.rst``; a
+  tracker format also goes into ``datasets/_recordings.READERS`` (then
+  ``skpose correct`` reads it).
 * a new baseline: a factory in ``baselines`` built from skpose and scikit-learn
   parts, added to ``SKELETON_BASELINES`` or ``TAG_BASELINES``; a new estimator
   class is picked up by ``tests/test_common.py`` once exported here.

@@ -14,10 +14,11 @@ SHARED = {
     "skeleton": """\
 skeleton : str or Skeleton, default="kinect20"
     The joint layout of the rows: a registered name (``"kinect20"``, the
-    Kinect SDK v1's 20 joints, or any name given to
-    :func:`~skpose.register_skeleton`) or a :class:`~skpose.Skeleton`. A row
-    holds ``3 J`` joint positions, optionally followed by ``J`` confidences
-    (see :doc:`/data-format`).""",
+    Kinect SDK v1's 20 joints; ``"kinect25"``, Kinect v2; ``"azure32"``,
+    Azure Kinect; or any name given to :func:`~skpose.register_skeleton`)
+    or a :class:`~skpose.Skeleton`. A row holds ``3 J`` joint positions,
+    optionally followed by ``J`` confidences; ``(n, J, 3)`` and ``(n, J, 4)``
+    arrays work too (see :doc:`/data-format`).""",
 }
 
 _PLACEHOLDER = re.compile(r"^(?P<indent>[ \t]*)%\((?P<name>\w+)\)s[ \t]*$", re.MULTILINE)

@@ -11,6 +11,12 @@ from skpose.datasets import load_training_data, save_training_data
 X, Y, TAGS, G = toy_skeletons(n_frames=10, n_sequences=3, random_state=0)
 
 
+@pytest.fixture(autouse=True)
+def _numpy_minimiser(monkeypatch):
+    # the compiled twin gives the same numbers; skipping its compilation keeps this module fast
+    monkeypatch.setenv("SKPOSE_DISABLE_NUMBA", "1")
+
+
 def test_training_data_round_trip(tmp_path):
     path = tmp_path / "train.npz"
     y = Y.copy()

@@ -85,15 +85,15 @@ def recording_format(path):
 def read_recording(path, *, reader=None):
     """Read a tracker recording in any supported format.
 
-    ==================  ===================================================
-    reader              file
-    ==================  ===================================================
-    ``csv``             ``.csv`` in the layout of :func:`write_csv`
-    ``azure-json``      ``.json`` of the Azure Kinect offline processor
-    ``kinect-sdk-text`` ``.txt``, ``frame_id`` then ``3 J`` numbers a line
-    ``kinect-v2-text``  ``.txt``, 175 numbers a line (Kinect v2, KERAAL)
-    ``msr-action3d``    ``.txt``, 4 numbers a line (MSR Action3D)
-    ==================  ===================================================
+    ===================  ===================================================
+    reader               file
+    ===================  ===================================================
+    ``csv``              ``.csv`` in the layout of :func:`write_csv`
+    ``azure-json``       ``.json`` of the Azure Kinect offline processor
+    ``kinect-sdk-text``  ``.txt``, ``frame_id`` then ``3 J`` numbers a line
+    ``kinect-v2-text``   ``.txt``, 175 numbers a line (Kinect v2, KERAAL)
+    ``msr-action3d``     ``.txt``, 4 numbers a line (MSR Action3D)
+    ===================  ===================================================
 
     Parameters
     ----------
