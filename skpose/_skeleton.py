@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["Skeleton", "KINECT20", "get_skeleton", "register_skeleton"]
+__all__ = ["Skeleton", "KINECT20", "get_skeleton", "register_skeleton", "registered_skeletons"]
 
 
 class Skeleton:

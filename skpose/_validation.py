@@ -289,10 +289,13 @@ def validate_skeleton_data(
 
     kwargs.setdefault("dtype", np.float64)
     only_X = isinstance(y, str) and y == "no_validation"
+    finite = False
     if only_X and not reset and _plain_rows(estimator, X):
         # The checks validate_data would run on a plain float64 array, without
-        # its overhead (it dominates the latency of a streamed frame).
-        if np.isinf(X).any():
+        # its overhead (it dominates the latency of a streamed frame); one pass
+        # tells both "no infinity" and "no NaN to impute".
+        finite = bool(np.isfinite(X).all())
+        if not finite and np.isinf(X).any():
             raise ValueError("Input X contains infinity or a value too large for dtype('float64').")
     elif only_X:
         X = conform_skeleton_input(estimator, X, skeleton, reset=reset)
@@ -302,8 +305,9 @@ def validate_skeleton_data(
         y = skeleton_targets(y)
         X, y = validate_data(estimator, X, y, reset=reset, ensure_all_finite="allow-nan", **kwargs)
     has_conf, n_refs = skeleton_layout(X.shape[1], skeleton, allow_references=allow_references)
-    X = mark_untracked_joints(X, skeleton)
-    X = impute_missing_joints(X, skeleton, n_position_blocks=1 + n_refs)
+    marked = mark_untracked_joints(X, skeleton)
+    if marked is not X or not finite:
+        X = impute_missing_joints(marked, skeleton, n_position_blocks=1 + n_refs)
     split_skeleton_rows(X, skeleton, allow_references=allow_references)  # confidence range
     return X if only_X else (X, y)
 
