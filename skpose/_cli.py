@@ -339,6 +339,10 @@ def main(argv=None):
     except _Failed as exc:
         _error(args.command, str(exc))
         return 1
+    except BrokenPipeError:
+        # the reader of our output went away (``skpose info m.joblib | head``): stop quietly, as cat does
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
     except (CommandError, ValueError, OSError) as exc:
         _error(args.command, _message(exc))
         return 1

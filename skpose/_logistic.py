@@ -83,6 +83,13 @@ class LogisticLinkRegressor(RegressorMixin, BaseEstimator):
         self : LogisticLinkRegressor
         """
         self._validate_params()
+        shape = np.asarray(y).shape
+        if len(shape) == 2 and shape[1] > 1:
+            # a tagger: several columns are most likely skeleton targets given by mistake
+            raise ValueError(
+                f"y has shape {shape}: LogisticLinkRegressor is a tagger, one tag in [0, 1] a frame; "
+                f"{shape[1]} columns look like skeletons (joint positions), which a correction model takes."
+            )
         X, y = validate_data(self, X, y, y_numeric=True, dtype=np.float64)
         low, high = (float(np.min(y)), float(np.max(y))) if self.bounds is None else map(float, self.bounds)
         if not high > low:

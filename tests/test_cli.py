@@ -149,6 +149,12 @@ def test_kinect_text_output_and_fit_on_generated(tmp_path, capsys):
     np.testing.assert_allclose(back.X[:, :60], model.corrector.predict(X[:7]), atol=1e-6, rtol=0)
     with pytest.raises(SystemExit):  # the output would overwrite the input
         main(args)
+    (tmp_path / "take.dat").write_text((tmp_path / "take.csv").read_text())
+    assert main(["correct", str(tmp_path / "take.dat"), "--reader", "csv", "--model", str(tmp_path / "rfr.joblib"),
+                 "--out", str(tmp_path / "o")]) == 0  # fmt: skip
+    assert main(["correct", str(tmp_path / "take.dat"), "--model", str(tmp_path / "rfr.joblib"),
+                 "--out", str(tmp_path / "o")]) == 1  # fmt: skip
+    assert "take.dat: unknown file type '.dat'" in capsys.readouterr().err
 
 
 def test_demo(tmp_path, capsys):
@@ -194,3 +200,18 @@ def test_real_recordings_read_back(tmp_path):
         np.testing.assert_allclose(back.tags, tags, atol=1e-6, rtol=0)
         assert back.tracked.tolist() == data.tracked.tolist()
     assert (~read_csv(tmp_path / "out" / "a20_s02_e01_skeleton3D.csv").tracked).sum() == 32
+
+
+def test_kinect_v2_recordings_with_a_25_joint_model(tmp_path, capsys):
+    """fit on 25-joint training data, correct the real KERAAL Kinect v2 files."""
+    files = sorted(shared_data("keraal").glob("G3-Kinect-*.txt"))
+    X25, Y25, T25, G25 = toy_skeletons(n_frames=10, n_sequences=3, skeleton="kinect25")
+    save_training_data(tmp_path / "v2.npz", X25, Y25, T25, G25, skeleton="kinect25")
+    assert main(["fit", str(tmp_path / "v2.npz"), "--model", str(tmp_path / "v2.joblib"), "--estimator", "rfr",
+                 "--n-estimators", "2"]) == 0  # fmt: skip
+    assert main(["correct", *map(str, files), "--model", str(tmp_path / "v2.joblib"), "--out", str(tmp_path / "o")]) == 0
+    model = load_model(tmp_path / "v2.joblib")
+    for f in files:
+        back = read_csv(tmp_path / "o" / (f.stem + ".csv"))
+        assert back.skeleton == "kinect25"
+        np.testing.assert_allclose(back.X[:, :75], model.corrector.predict(read_recording(f).X), atol=1e-6, rtol=0)

@@ -131,3 +131,7 @@ def test_a_tagger_given_skeletons_says_so():
     with pytest.raises(ValueError, match=r"is a tagger, but y has 60 columns: the joint positions of 'kinect20'"):
         tagger.fit(X, Y, groups=G)
     assert tagger.fit(X, TAGS, groups=G).predict(X[:3]).shape == (3,)
+    from skpose.baselines import lr_tagger
+
+    with pytest.raises(ValueError, match=r"LogisticLinkRegressor is a tagger.*60 columns look like skeletons"):
+        lr_tagger().fit(X, Y)
