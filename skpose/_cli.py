@@ -164,6 +164,9 @@ def _fit(args, out):
     if (args.data is None) == (args.generated is None):
         raise _Usage("give training data (DATA.npz) or --generated N, not both" if args.data else
                      "give training data (DATA.npz) or --generated N")  # fmt: skip
+    folder = Path(args.model).resolve().parent
+    if not folder.is_dir():
+        raise CommandError(f"{args.model}: no folder {folder} to write the model file into")
     start = time.perf_counter()
     if args.generated is not None:
         data = make_swings(n_sequences=args.generated, random_state=args.random_state)
@@ -177,10 +180,13 @@ def _fit(args, out):
         n_sequences = data.n_sequences
     if args.tags and tags is None:
         raise CommandError(f"{args.data}: --tags needs a 'tags' array in the training data (it has none).")
-    corrector, tagger = fit_models(
-        args.estimator, X, y, tags if args.tags else None, groups, skeleton=skeleton,
-        n_estimators=args.n_estimators, random_state=args.random_state,
-    )  # fmt: skip
+    try:
+        corrector, tagger = fit_models(
+            args.estimator, X, y, tags if args.tags else None, groups, skeleton=skeleton,
+            n_estimators=args.n_estimators, random_state=args.random_state,
+        )  # fmt: skip
+    except ValueError as exc:  # the data, not the command: name the file
+        raise CommandError(f"{args.data or 'generated data'}: {exc}") from None
     save_model(args.model, corrector, tagger, n_frames=len(X), n_sequences=int(n_sequences), source=source,
                kind=args.estimator)  # fmt: skip
     what = f"{args.estimator} corrector" + (" and tagger" if tagger is not None else "")

@@ -322,18 +322,23 @@ def validate_skeleton_data(
 _WARNED_CONFIDENCES = weakref.WeakSet()
 
 
+def _ndim(X):
+    """Dimensions of an array or nested list; None for anything else (validate_data judges it)."""
+    ndim = getattr(X, "ndim", None)
+    if ndim is None and isinstance(X, (list, tuple)):
+        try:
+            ndim = np.ndim(X)
+        except ValueError:  # ragged nested lists
+            return None
+    return ndim
+
+
 def joint_arrays_to_rows(X, skeleton):
     """Flat rows from ``(n, J, 3)`` positions or ``(n, J, 4)`` positions and confidence.
 
     Anything that is not three-dimensional is returned unchanged.
     """
-    ndim = getattr(X, "ndim", None)
-    if ndim is None and isinstance(X, (list, tuple)):
-        try:
-            ndim = np.ndim(X)
-        except ValueError:  # ragged nested lists: validate_data says what is wrong
-            return X
-    if ndim != 3:
+    if _ndim(X) != 3:
         return X
     arr = np.asarray(X)
     sk = get_skeleton(skeleton)
@@ -349,7 +354,7 @@ def joint_arrays_to_rows(X, skeleton):
 
 def skeleton_targets(y):
     """Ground-truth skeletons as rows: ``(n, J, 3)`` becomes ``(n, 3 J)``; other ``y`` unchanged."""
-    if getattr(y, "ndim", None) != 3 and not (isinstance(y, (list, tuple)) and np.ndim(y) == 3):
+    if _ndim(y) != 3:
         return y
     arr = np.asarray(y)
     if arr.shape[2] != 3:
