@@ -158,7 +158,7 @@ def test_poses_match_their_tags(golf):
         side = -1.0 if golf.left_handed[rows][0] else 1.0  # +1: right-handed, target at -x
         W = _world(golf, g, rows)
         hands = 0.5 * (W[:, J("HandLeft")] + W[:, J("HandRight")])
-        hip, chest = W[:, J("HipCenter")], W[:, J("ShoulderCenter")]
+        hip = W[:, J("HipCenter")]
         at = {tag: np.searchsorted(rows, _frame_at_tag(golf, rows, tag)) for tag in (0.0, 0.5, 0.95)}
         k = at[0.0]
         assert hands[k, 1] < hip[k, 1] - 0.1 and hands[k, 2] < hip[k, 2]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from helpers import shared_data
-from skpose import KINECT20, unflatten_skeleton
+from skpose import KINECT20
 from skpose.datasets import (
     TRACKERS,
     Camera,
