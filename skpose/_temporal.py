@@ -16,13 +16,14 @@ from sklearn.utils.metadata_routing import (
 )
 from sklearn.utils.validation import has_fit_parameter, validate_data
 
+from ._bones import length_keeper
 from ._candidates import candidate_source
 from ._causal import SequenceModelMixin, run_causal
 from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smooth_offline
 from ._folds import out_of_fold_predict, sequence_cv
 from ._forest import default_estimator
 from ._scale import world_unit
-from ._validation import check_groups, sequence_indices
+from ._validation import check_groups, conform_skeleton_input, sequence_indices, skeleton_of, skeleton_targets
 
 __all__ = ["TemporalSmoother"]
 
@@ -72,12 +73,25 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         and ``h_Y = 0.03`` (tags); ``GridSearchCV`` over ``bandwidth`` and
         ``alpha`` usually does a little better than ``"auto"``.
     bounds : (low, high) or None, default=None
-        Box constraint on every output, e.g. ``(0, 1)`` for tags.
+        Box constraint on every output, e.g. ``(0, 1)`` for tags. A smoother
+        with bounds is a tagger: skeleton targets (``3 J`` columns) are refused
+        at fit with a message saying so.
     mode : {"causal", "offline"}, default="causal"
     tol : float, default=1e-6
         Convergence threshold of the minimiser, relative to :math:`\\sigma_i`.
     max_iter : int, default=200
         Iteration cap of the minimiser, per start.
+    bone_lengths : {"free", "sequence"}, default="free"
+        ``"sequence"`` keeps each person's bones at one length through a
+        sequence, as a body's are: every corrected frame is projected onto
+        the running mean of the bone lengths corrected so far (causal, so
+        the stream does the same), walking the tree from the root and keeping
+        each bone's direction (:mod:`skpose._bones`); the offline mode
+        projects onto the whole sequence's mean lengths. Skeleton outputs
+        only. On held-out generated sequences it changes the msJE by -4 to
+        +1.6 % depending on the tracker and bandwidth (off by default since
+        it can cost accuracy; see the simulator documentation); it cuts the
+        output's bone-length CV about threefold.
     n_jobs : int, default=None
         The two fits of ``bandwidth="auto"`` run in parallel, through joblib:
         under ``joblib.parallel_config(backend="dask")`` on a Dask cluster
@@ -124,12 +138,13 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         "mode": [StrOptions({"causal", "offline"})],
         "tol": [Interval(Real, 0, None, closed="neither")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
+        "bone_lengths": [StrOptions({"free", "sequence"})],
         "n_jobs": [Integral, None],
     }
 
     def __init__(
         self, estimator=None, *, alpha=0.5, bandwidth="auto", bounds=None, mode="causal", tol=1e-6, max_iter=200,
-        n_jobs=None,
+        bone_lengths="free", n_jobs=None,
     ):
         self.estimator = estimator
         self.alpha = alpha
@@ -138,6 +153,7 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         self.mode = mode
         self.tol = tol
         self.max_iter = max_iter
+        self.bone_lengths = bone_lengths
         self.n_jobs = n_jobs
 
     def _base(self):
@@ -172,12 +188,18 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         """
         self._validate_params()
         bounds = self._bounds()
+        # the wrapped model's skeleton rows follow the forgiving-input rules here too
+        self._input_skeleton = skeleton_of(self._base())
+        X = conform_skeleton_input(self, X, self._input_skeleton, reset=True)
+        y = skeleton_targets(y)
         X, y = validate_data(
             self, X, y, multi_output=True, y_numeric=True, dtype=np.float64, ensure_all_finite="allow-nan"
         )
         check_groups(groups, X.shape[0])
-        if bounds is not None and np.any((y < bounds[0]) | (y > bounds[1])):
-            raise ValueError(f"y has values outside bounds={self.bounds}.")
+        if bounds is not None:
+            self._check_tags(y)
+            if np.any((y < bounds[0]) | (y > bounds[1])):
+                raise ValueError(f"y has values outside bounds={self.bounds}.")
         self.estimator_ = clone(self._base())
         if _routing_enabled():
             routed = process_routing(self, "fit", groups=groups, **fit_params)
@@ -189,12 +211,23 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         self.estimator_.fit(X, y, **params)
         self._single_output = y.ndim == 1
         self.n_outputs_ = 1 if y.ndim == 1 else y.shape[1]
+        self._keeper = length_keeper(self.bone_lengths, self.n_outputs_, self._score_skeleton() or "kinect20")
         self._source = candidate_source(self.estimator_)
         if self.bandwidth == "auto":
             self.bandwidth_ = self._auto_bandwidth(X, y, groups, params)
         else:
             self.bandwidth_ = float(self.bandwidth)
         return self
+
+    def _check_tags(self, y):
+        """A smoother with ``bounds`` is a tagger: skeleton targets are a mistake worth naming."""
+        sk = self._input_skeleton
+        if sk is not None and y.ndim == 2 and y.shape[1] == sk.n_position_columns:
+            raise ValueError(
+                f"TemporalSmoother with bounds={self.bounds} is a tagger, but y has {y.shape[1]} columns: "
+                f"the joint positions of {sk.name!r} skeletons, not tags. Give one tag per frame, "
+                "shape (n_frames,), or use bounds=None to smooth corrected skeletons."
+            )
 
     def _auto_bandwidth(self, X, y, groups, params):
         """The bandwidth whose broad-regime smoothing gain suits the training motion.
@@ -258,13 +291,19 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         return C, self._inv_s2(scale)
 
     def _start(self, inputs):
-        y = self._first(inputs[0])
-        return y, (y,)
+        return self._kept(self._first(inputs[0]), None)
 
     def _next(self, inputs, state):
         C, inv_s2 = inputs
         y = minimize_frames(C, inv_s2, state[0], float(self.alpha), self._bounds(), float(self.tol), int(self.max_iter))
-        return y, (y,)
+        return self._kept(y, state[1:])
+
+    def _kept(self, y, lengths):
+        """The output and the state: y, then the running bone lengths when they are held."""
+        if self._keeper is None:
+            return y, (y,)
+        y, lengths = self._keeper.update(y, lengths or None)
+        return y, (y,) + lengths
 
     def _run(self, inputs, groups):
         seqs = sequence_indices(groups)
@@ -276,6 +315,8 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
                     C[rows], inv_s2[rows], float(self.alpha), out[rows], self._bounds(),
                     float(self.tol), int(self.max_iter),
                 )
+                if self._keeper is not None:
+                    out[rows] = self._keeper.project_sequence(out[rows])
         return out
 
     def sequence_energy(self, X, y, groups=None):
