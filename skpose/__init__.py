@@ -34,7 +34,8 @@ The method, step by step (paper section and equations -> module):
   ``_density``
 * the cascade RFRC (Eq. 7-12) -> ``_cascade``
 * the temporal energy (Eq. 13-18) and its minimisers -> ``_energy`` (numpy
-  reference) and ``_fastpath`` (compiled twin); the model RFRT / RFRCT ->
+  reference) and ``_kernels`` (compiled twin, module-level so numba's cache
+  finds it; loaded lazily through ``_fastpath``); the model RFRT / RFRCT ->
   ``_temporal``; batch and streaming of every causal model -> ``_causal``
 * the paper's baselines: K-SYS -> ``_nearest``, LR -> ``_logistic``, the
   factories -> ``baselines``; classic filters (One Euro, Kinect SDK Holt) -> ``_filters``
@@ -53,7 +54,7 @@ Where to change what:
   is per-skeleton, but the imputation of missing joints (``_missing``) turns
   the template by the hips' or shoulders' yaw, found by joint name.
 * a new temporal energy term: the checklist in the docstring of ``_energy``
-  (the term and its majoriser there, its twin in ``_fastpath``, the state it
+  (the term and its majoriser there, its twin in ``_kernels``, the state it
   needs in ``_temporal``, tests).
 * a new reader: a module per source in ``datasets`` returning the Bunch layout
   of ``docs/data-format.rst`` (errors through ``datasets/_read_text.file_error``),
@@ -77,9 +78,25 @@ from ._temporal import TemporalSmoother
 from ._scale import skeleton_scale
 from ._skeleton import KINECT20, Skeleton, get_skeleton, register_skeleton
 from ._validation import flatten_skeleton, unflatten_skeleton
-from . import baselines, datasets, metrics
+from . import metrics
 
 __version__ = "0.1.0"
+
+# Imported on first access (PEP 562): the generator needs scipy.signal and the
+# baselines more of scikit-learn, which ``import skpose`` should not pay for.
+_LAZY_SUBMODULES = ("baselines", "datasets", "plotting")
+
+
+def __getattr__(name):
+    if name in _LAZY_SUBMODULES:
+        import importlib
+
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY_SUBMODULES))
 
 __all__ = [
     "Candidates",

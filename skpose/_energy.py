@@ -34,7 +34,8 @@ Distances use the Gram expansion on candidates centred per frame (accurate to
 gets the same bits whether it is minimised alone (streaming) or with many.
 
 Two implementations, one choice: this module is the numpy reference and
-:mod:`skpose._fastpath` its compiled (numba) twin. :func:`minimize_frames`
+:mod:`skpose._kernels` its compiled (numba) twin, called through
+:mod:`skpose._fastpath`. :func:`minimize_frames`
 picks the twin when numba is available (``backend="auto"``), for every frame
 alike, so a stream and a batch take the same path. The constants below are
 the single source of both.
@@ -45,8 +46,9 @@ Adding a term to the energy
    ``_Frames.step`` (the MM update must stay a weighted mean, so that each step
    never increases E), its weight in ``_Frames.starts`` and in the convexity
    certificate ``_Frames.convex`` (a convex quadratic term only adds to ``b``).
-2. The compiled twin in :mod:`skpose._fastpath` (``energy``, ``step`` and the
-   starts in ``minimize``), with the same arguments.
+2. The compiled twin in :mod:`skpose._kernels` (``energy``, ``step`` and the
+   starts in ``minimize``), with the same arguments; its wrapper
+   ``minimize_frames`` in :mod:`skpose._fastpath` passes them.
 3. ``sequence_energy`` and ``smooth_offline`` when the term couples frames.
 4. The model: what the term needs from the past is the causal state of
    :class:`~skpose.TemporalSmoother` (``_start``/``_next``), see :mod:`skpose._causal`.

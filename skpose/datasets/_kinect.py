@@ -31,7 +31,6 @@ inhomogeneous bias of Shen et al. (2012) -- with a smaller random part:
 from __future__ import annotations
 
 import numpy as np
-from scipy.signal import lfilter
 
 from .._params import POSITIVE, RANDOM_STATE, validate_args
 from .._scale import scale_from_positions
@@ -178,6 +177,8 @@ def _surface_push(P, frame, ray, scale):
 
 def _lowpass(x, alpha):
     """Causal first-order smoothing along axis 0, starting from the first value."""
+    from scipy.signal import lfilter  # here, not at import: scipy.signal costs ~70 ms
+
     y, _ = lfilter([alpha], [1.0, alpha - 1.0], x - x[:1], axis=0, zi=np.zeros((1,) + x.shape[1:]))
     return y + x[:1]
 
