@@ -40,12 +40,17 @@ The method, step by step (paper section and equations -> module):
 * the paper's baselines: K-SYS -> ``_nearest``, LR -> ``_logistic``, the
   factories -> ``baselines``; classic filters (One Euro, Kinect SDK Holt) -> ``_filters``
 * metrics (Sec. 4.1.1, 4.2.1) -> ``metrics``; figures -> ``plotting``
+* model files others can load safely (skops) -> ``_persist``, with the state
+  kept out of files (``_state``) and the trees saved as checked arrays
+  (``_compact``); ONNX graphs for other runtimes -> ``export``
 * data: generator, simulator, paper splits and readers -> ``datasets``
 
 Support modules: row layout and input checks (``_validation``), missing joints
 (``_missing``), folds over sequences and out-of-fold predictions (``_folds``),
 argument rules (``_params``), shared docstring text (``_docs``),
-batch-independent reductions (``_reduce``), versions (``_info``).
+batch-independent reductions (``_reduce``), versions (``_info``), optional
+dependencies imported on use (``_optional``), the compiled kernels' loader
+(``_fastpath``).
 
 Where to change what:
 
@@ -73,6 +78,7 @@ from ._leaves import LeafTable
 from ._nearest import NearestExemplarRegressor
 from ._normalizer import SkeletonNormalizer, bone_directions
 from ._offset import OffsetRegressor
+from ._persist import load, save, trusted_types
 from ._causal import CausalStream
 from ._temporal import TemporalSmoother
 from ._scale import skeleton_scale
@@ -118,9 +124,12 @@ __all__ = [
     "datasets",
     "flatten_skeleton",
     "get_skeleton",
+    "load",
     "metrics",
     "register_skeleton",
+    "save",
     "show_versions",
     "skeleton_scale",
+    "trusted_types",
     "unflatten_skeleton",
 ]

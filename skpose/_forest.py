@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from sklearn.ensemble import RandomForestRegressor
 
-from ._compact import compact_forest
+from ._compact import compact_trees, restore_trees
 from ._docs import fill_doc
 from ._leaves import LeafTable
 from ._normalizer import SkeletonNormalizer
@@ -142,7 +142,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         features = self.normalizer_._features(batch.rows)
         params = {k: getattr(self, k) for k in _FOREST_PARAMS}
         self.forest_ = RandomForestRegressor(**params).fit(features, D)
-        self.leaf_table_ = LeafTable(self.forest_)
+        self._rebuild_derived()
 
     def _regress(self, batch):
         return self.leaf_table_.mean(self.normalizer_._features(batch.rows))
@@ -154,18 +154,27 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
     def feature_importances_(self):
         return self.forest_.feature_importances_
 
+    _derived_attributes = ("leaf_table_",)
+
+    def _rebuild_derived(self):
+        if hasattr(self, "forest_"):
+            self.leaf_table_ = LeafTable(self.forest_)
+
     def __getstate__(self):
-        state = dict(super().__getstate__())  # Python 3.11 hands over the live __dict__
+        state = super().__getstate__()
         if "forest_" in state:
-            # leaf values only (see skpose._compact); the leaf table is rebuilt on load
-            state["forest_"] = compact_forest(state["forest_"])
-            state.pop("leaf_table_", None)
+            # leaf values only, as plain arrays checked on load (see skpose._compact)
+            state["forest_"], trees = compact_trees(state["forest_"])
+            if trees is not None:
+                state["_forest_trees"] = trees
         return state
 
     def __setstate__(self, state):
+        state = dict(state)
+        trees = state.pop("_forest_trees", None)
+        if trees is not None:
+            restore_trees(state["forest_"], trees)
         super().__setstate__(state)
-        if "forest_" in state:
-            self.leaf_table_ = LeafTable(self.forest_)
 
 
 def default_estimator(estimator):

@@ -21,6 +21,7 @@ from ._normalizer import SkeletonNormalizer
 from ._params import SKELETON
 from ._scale import scale_from_positions, world_unit
 from ._skeleton import get_skeleton
+from ._state import DerivedStateMixin
 from ._targets import (
     TARGET_CONSTRAINT,
     SkeletonTargetTagsMixin,
@@ -51,7 +52,7 @@ class _SkeletonInput:
         return self.X.shape[0]
 
 
-class _BaseOffsetRegressor(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
+class _BaseOffsetRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
     """Shared fit/predict/candidates of the estimators that regress skeleton targets.
 
     Subclasses provide the target kind and how the normalised target is regressed,
@@ -59,6 +60,7 @@ class _BaseOffsetRegressor(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimato
     """
 
     _parameter_constraints = {"skeleton": SKELETON}
+    _derived_attributes = ("_source",)
 
     def _target_kind(self):
         return self.target
@@ -69,6 +71,11 @@ class _BaseOffsetRegressor(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimato
 
     def _fit_regressor(self, batch, D):
         self.regressor_ = self._make_regressor().fit(batch.X, D)
+        self._rebuild_derived()
+
+    def _rebuild_derived(self):
+        if not hasattr(self, "regressor_"):
+            return
         try:
             self._source = candidate_source(self.regressor_)
         except TypeError:

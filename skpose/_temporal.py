@@ -22,12 +22,13 @@ from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smo
 from ._folds import out_of_fold_predict, sequence_cv
 from ._forest import default_estimator
 from ._scale import world_unit
+from ._state import DerivedStateMixin
 from ._validation import check_groups, sequence_indices
 
 __all__ = ["TemporalSmoother"]
 
 
-class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
+class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, BaseEstimator):
     """Temporal consistency over the candidates' density (Shen et al. 2012, Sec. 3.3.4, 3.4).
 
     The wrapped estimator gives, for every frame i, candidates :math:`c_{i,t}`
@@ -181,7 +182,7 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         self.estimator_.fit(X, y, **params)
         self._single_output = y.ndim == 1
         self.n_outputs_ = 1 if y.ndim == 1 else y.shape[1]
-        self._source = candidate_source(self.estimator_)
+        self._rebuild_derived()
         if self.bandwidth == "auto":
             self.bandwidth_ = self._auto_bandwidth(X, y, groups, params)
         else:
@@ -228,6 +229,12 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         return float(np.mean(np.sum((np.asarray(pred).reshape(Y.shape) - Y) ** 2, axis=1)))
 
     # -------------------------------------------------------------- helpers
+    _derived_attributes = ("_source",)
+
+    def _rebuild_derived(self):
+        if hasattr(self, "estimator_"):
+            self._source = candidate_source(self.estimator_)
+
     def _candidates(self, X):
         values, scale = self._source(X)
         values = np.ascontiguousarray(values, dtype=np.float64)

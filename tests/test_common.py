@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import inspect
 import io
+import os
 import pickle
+import tempfile
 import warnings
 
 import joblib
@@ -278,6 +280,16 @@ def _twin_pickle_roundtrip(est):
     joblib.dump(est, buf)
     buf.seek(0)
     _assert_same(_out(joblib.load(buf)), ref)
+
+
+def _twin_skops_roundtrip(est):
+    # skpose.save/load trust every public estimator: the same outputs, bit for bit
+    pytest.importorskip("skops")
+    _fit(est)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "model.skops")
+        skpose.save(est, path)
+        _assert_same(_out(skpose.load(path)), _out(est))
 
 
 def _twin_clone(est):

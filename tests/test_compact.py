@@ -1,4 +1,4 @@
-"""Compact pickles of OffsetForestRegressor: leaf values only, same predictions."""
+"""Compact saved state of OffsetForestRegressor: leaf values only, as plain arrays, same predictions."""
 
 import pickle
 
@@ -6,7 +6,7 @@ import numpy as np
 
 from helpers import toy_skeletons
 from skpose import OffsetForestRegressor
-from skpose._compact import compact_forest, supports_compaction
+from skpose._compact import compact_trees, supports_compaction
 
 X, Y, _, _ = toy_skeletons(n_frames=40, n_sequences=4, random_state=6)
 
@@ -43,4 +43,6 @@ def test_scikit_learn_tree_state_is_the_layout_we_rebuild():
     """Fails when scikit-learn changes Tree's private state: compaction would silently stop."""
     model = OffsetForestRegressor(n_estimators=2, random_state=0).fit(X, Y)
     assert supports_compaction(model.forest_.estimators_[0].tree_)
-    assert compact_forest(model.forest_) is not model.forest_
+    shell, trees = compact_trees(model.forest_)
+    assert shell is not model.forest_ and len(trees) == 2
+    assert not hasattr(model.__getstate__()["forest_"].estimators_[0], "tree_")

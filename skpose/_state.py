@@ -1,0 +1,30 @@
+"""Saved state without derived caches: they are rebuilt from the fitted attributes on load."""
+
+from __future__ import annotations
+
+__all__ = ["DerivedStateMixin"]
+
+
+class DerivedStateMixin:
+    """Leave ``_derived_attributes`` out of pickles and skops files; ``_rebuild_derived`` on load.
+
+    The caches (leaf tables, candidate sources) are functions of fitted
+    attributes: saving them would double a file and, for skops, put private
+    helper types into it that a loader would have to trust. Subclasses extend
+    ``_derived_attributes`` and ``_rebuild_derived`` of their bases.
+    """
+
+    _derived_attributes = ()
+
+    def __getstate__(self):
+        state = dict(super().__getstate__())  # Python 3.11 hands over the live __dict__
+        for name in self._derived_attributes:
+            state.pop(name, None)
+        return state
+
+    def __setstate__(self, state):
+        super().__setstate__(state)
+        self._rebuild_derived()
+
+    def _rebuild_derived(self):
+        """Build the caches from the fitted attributes (a no-op when unfitted)."""
