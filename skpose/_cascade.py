@@ -14,6 +14,7 @@ from ._forest import default_estimator
 from ._offset import _BaseOffsetRegressor
 from ._targets import SkeletonTargetTagsMixin
 from ._validation import check_fitted, check_groups, validate_skeleton_data
+from ._verbose import VERBOSE, timed
 
 __all__ = ["CascadeRegressor"]
 
@@ -51,6 +52,9 @@ class CascadeRegressor(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         Out-of-fold training learns real residuals, which a full step
         over-corrects on new sequences; ``cv=3, learning_rate=0.5`` is a good
         start.
+    verbose : int, default=0
+        Print the time of each layer's fit and out-of-fold predictions (the
+        layers' own ``verbose`` is theirs to set).
 
     Attributes
     ----------
@@ -77,13 +81,15 @@ class CascadeRegressor(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         "n_layers": [Interval(Integral, 1, None, closed="left")],
         "cv": ["cv_object", None],
         "learning_rate": [Interval(Real, 0, 1, closed="right")],
+        "verbose": VERBOSE,
     }
 
-    def __init__(self, estimator=None, n_layers=2, *, cv=None, learning_rate=1.0):
+    def __init__(self, estimator=None, n_layers=2, *, cv=None, learning_rate=1.0, verbose=0):
         self.estimator = estimator
         self.n_layers = n_layers
         self.cv = cv
         self.learning_rate = learning_rate
+        self.verbose = verbose
 
     def _base(self):
         base = default_estimator(self.estimator)
@@ -124,10 +130,14 @@ class CascadeRegressor(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         current = None
         for layer in range(self.n_layers):
             Xi = self._layer_input(X, current)
-            est = clone(base).fit(Xi, y)
+            step_name = f"(layer {layer + 1} of {self.n_layers})"
+            with timed("CascadeRegressor", f"{step_name} fit", self.verbose):
+                est = clone(base).fit(Xi, y)
             self.estimators_.append(est)
             if layer + 1 < self.n_layers:
-                step = est.predict(Xi) if cv is None else out_of_fold_predict(base, Xi, y, groups, cv)
+                what = "in-sample predictions" if cv is None else "out-of-fold predictions"
+                with timed("CascadeRegressor", f"{step_name} {what}", self.verbose):
+                    step = est.predict(Xi) if cv is None else out_of_fold_predict(base, Xi, y, groups, cv)
                 current = self._shrink(current, step)
         return self
 

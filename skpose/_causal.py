@@ -29,8 +29,12 @@ def _take(inputs, rows):
     return tuple(a[rows] for a in inputs)
 
 
-def run_causal(model, inputs, seqs, n_outputs):
-    """Outputs of ``model`` for every row, sequences given as lists of row indices."""
+def run_causal(model, inputs, seqs, n_outputs, progress=None):
+    """Outputs of ``model`` for every row, sequences given as lists of row indices.
+
+    ``progress``, if given, is told after each step how many frames are done
+    (see :class:`skpose._verbose.Progress`).
+    """
     n = inputs[0].shape[0]
     out = np.empty((n, n_outputs))
     if not seqs:
@@ -41,11 +45,15 @@ def run_causal(model, inputs, seqs, n_outputs):
         table[k, : len(s)] = s
     rows = table[:, 0]
     out[rows], state = model._start(_take(inputs, rows))
+    done = rows.size
     for t in range(1, table.shape[1]):
         live = lengths > t
         rows = table[live, t]
         state = tuple(s[live[lengths > t - 1]] for s in state)
         out[rows], state = model._next(_take(inputs, rows), state)
+        done += rows.size
+        if progress is not None:
+            progress.update(done)
     return out
 
 

@@ -24,6 +24,7 @@ _FOREST_PARAMS = (
     "bootstrap",
     "n_jobs",
     "random_state",
+    "verbose",
 )
 
 
@@ -66,6 +67,8 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
     n_jobs : int, default=None
         Parallel jobs for fitting the trees.
     random_state : int, RandomState instance or None, default=None
+    verbose : int, default=0
+        Passed to the forest: progress of building the trees (more with 2).
 
     Attributes
     ----------
@@ -120,6 +123,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         skeleton="kinect20",
         n_jobs=None,
         random_state=None,
+        verbose=0,
     ):
         self.n_estimators = n_estimators
         self.criterion = criterion
@@ -134,6 +138,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         self.skeleton = skeleton
         self.n_jobs = n_jobs
         self.random_state = random_state
+        self.verbose = verbose
 
     def _fit_regressor(self, batch, D):
         self.normalizer_ = SkeletonNormalizer(

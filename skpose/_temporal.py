@@ -24,6 +24,7 @@ from ._forest import default_estimator
 from ._scale import world_unit
 from ._state import DerivedStateMixin
 from ._validation import check_groups, sequence_indices
+from ._verbose import VERBOSE, Progress, timed
 
 __all__ = ["TemporalSmoother"]
 
@@ -79,6 +80,9 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         Convergence threshold of the minimiser, relative to :math:`\\sigma_i`.
     max_iter : int, default=200
         Iteration cap of the minimiser, per start.
+    verbose : int, default=0
+        Print the time of each fit step and, for predictions of thousands of
+        frames, their progress with the time left (``stream()`` stays silent).
 
     Attributes
     ----------
@@ -120,10 +124,12 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         "mode": [StrOptions({"causal", "offline"})],
         "tol": [Interval(Real, 0, None, closed="neither")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
+        "verbose": VERBOSE,
     }
 
     def __init__(
-        self, estimator=None, *, alpha=0.5, bandwidth="auto", bounds=None, mode="causal", tol=1e-6, max_iter=200
+        self, estimator=None, *, alpha=0.5, bandwidth="auto", bounds=None, mode="causal", tol=1e-6, max_iter=200,
+        verbose=0,
     ):
         self.estimator = estimator
         self.alpha = alpha
@@ -132,6 +138,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         self.mode = mode
         self.tol = tol
         self.max_iter = max_iter
+        self.verbose = verbose
 
     def _base(self):
         return default_estimator(self.estimator)
@@ -179,12 +186,18 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
             params = dict(fit_params)
             if groups is not None and has_fit_parameter(self.estimator_, "groups"):
                 params["groups"] = groups
-        self.estimator_.fit(X, y, **params)
+        n_steps = 3 if self.bandwidth == "auto" else 2
+        frozen = " (frozen: not refitted)" if isinstance(self.estimator_, FrozenEstimator) else ""
+        with timed("TemporalSmoother", f"(step 1 of {n_steps}) fit {type(self._base()).__name__}{frozen}",
+                   self.verbose):
+            self.estimator_.fit(X, y, **params)
         self._single_output = y.ndim == 1
         self.n_outputs_ = 1 if y.ndim == 1 else y.shape[1]
-        self._rebuild_derived()
+        with timed("TemporalSmoother", f"(step 2 of {n_steps}) candidate tables", self.verbose):
+            self._rebuild_derived()
         if self.bandwidth == "auto":
-            self.bandwidth_ = self._auto_bandwidth(X, y, groups, params)
+            with timed("TemporalSmoother", "(step 3 of 3) bandwidth='auto' (out-of-fold fits)", self.verbose):
+                self.bandwidth_ = self._auto_bandwidth(X, y, groups, params)
         else:
             self.bandwidth_ = float(self.bandwidth)
         return self
@@ -267,14 +280,21 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
 
     def _run(self, inputs, groups):
         seqs = sequence_indices(groups)
-        out = run_causal(self, inputs, seqs, self.n_outputs_)
-        if self.mode == "offline":
+        n = inputs[0].shape[0]
+        offline = self.mode == "offline"
+        what = "predict, causal pass" if offline else "predict"
+        out = run_causal(self, inputs, seqs, self.n_outputs_, Progress("TemporalSmoother", what, n, self.verbose))
+        if offline:
             C, inv_s2 = inputs
+            progress = Progress("TemporalSmoother", "predict, offline pass", n, self.verbose)
+            done = 0
             for rows in seqs:
                 out[rows] = smooth_offline(
                     C[rows], inv_s2[rows], float(self.alpha), out[rows], self._bounds(),
                     float(self.tol), int(self.max_iter),
                 )
+                done += len(rows)
+                progress.update(done)
         return out
 
     def sequence_energy(self, X, y, groups=None):
