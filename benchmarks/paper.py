@@ -69,14 +69,46 @@ TAG_GRID = {"bandwidth": [0.01, 0.03, 0.1, 0.3, 1.0], "alpha": [0.3, 0.5, 0.7, 0
 QUICK_GRID = {"bandwidth": [0.03, 0.3, 1.0], "alpha": [0.3, 0.5]}
 
 
-class Progress:
-    """Timestamped progress lines on stderr."""
+# Share of the run time of each step, measured by the runs quoted in the module
+# docstring (results/paper.json keeps "step_s" of every run); they turn the
+# time spent so far into an estimate of the time left.
+STEP_SHARE = {
+    "quick": {"data": 0.01, "skeleton": 0.35, "skeleton sweeps": 0.05, "exemplar coverage": 0.04, "tags": 0.25,
+              "tag training size": 0.04, "tag sweeps": 0.08, "throw": 0.1, "runtime": 0.03, "figures": 0.05},
+    "full": {"data": 0.01, "skeleton": 0.35, "skeleton sweeps": 0.05, "exemplar coverage": 0.04, "tags": 0.25,
+             "tag training size": 0.04, "tag sweeps": 0.08, "throw": 0.1, "runtime": 0.03, "figures": 0.05},
+}
 
-    def __init__(self):
+
+def _clock(seconds):
+    return f"{seconds / 60:.1f} min" if seconds >= 60 else f"{seconds:.0f} s"
+
+
+class Progress:
+    """Timestamped progress lines on stderr; ``step`` starts step k of n with the time left."""
+
+    def __init__(self, shares=None):
         self.start = time.perf_counter()
+        self.shares = shares or {}
+        self.steps = {}  # name -> seconds, of the finished steps
+        self._current = None
 
     def __call__(self, message):
         print(f"[{time.perf_counter() - self.start:7.1f}s] {message}", file=sys.stderr, flush=True)
+
+    def step(self, name):
+        """Close the running step (its time goes to ``steps``) and start ``name``."""
+        now = time.perf_counter()
+        if self._current is not None:
+            self.steps[self._current[0]] = now - self._current[1]
+        if name is None:
+            return
+        self._current = (name, now)
+        names = list(self.shares)
+        done = sum(self.shares.get(n, 0.0) for n in self.steps)
+        elapsed = now - self.start
+        left = f", about {_clock(elapsed * (1 - done) / done)} left" if done > 0 else ""
+        self(f"step {names.index(name) + 1} of {len(names)}: {name} (elapsed {_clock(elapsed)}{left})")
 
 
 def _config(quick, random_state, n_jobs):
@@ -142,8 +174,10 @@ def tune_smoother(make_base, X, y, groups, grid, *, bounds=None, random_state=0,
     """Grid search of (bandwidth, alpha) on a hold-out split of the training sequences.
 
     The base model is fitted once on the other sequences and frozen; every grid
-    point only re-runs the smoother on the validation sequences.
+    point only re-runs the smoother on the validation sequences. Returns the
+    chosen parameters, the grid's scores and the seconds it took.
     """
+    start = time.perf_counter()
     split = GroupShuffleSplit(n_splits=1, test_size=fraction, random_state=random_state)
     fit_rows, val_rows = next(split.split(X, y, groups))
     base = make_base()
@@ -159,7 +193,49 @@ def tune_smoother(make_base, X, y, groups, grid, *, bounds=None, random_state=0,
         {"bandwidth": p["bandwidth"], "alpha": p["alpha"], "score": float(s)}
         for p, s in zip(search.cv_results_["params"], search.cv_results_["mean_test_score"])
     ]
-    return params, table
+    return params, table, time.perf_counter() - start
+
+
+class _Runner:
+    """Fit, predict and score models on one split; logs the real time of every fit.
+
+    A smoother or filter around a ``FrozenEstimator`` refits nothing: its own
+    fit time is the smoother's set-up alone, and the frozen model's fit (an
+    earlier run) and the grid search that chose the smoother's parameters are
+    reported beside it.
+    """
+
+    def __init__(self, label, metric, score, train, test, log, scores=None):
+        self.label, self.metric, self.score, self.log = label, metric, score, log
+        self.train, self.test = train, test
+        self.scores, self.preds, self.timing = dict(scores or {}), {}, {}
+        self._fit_s = {}  # id(model) -> (name, fit seconds)
+
+    def __call__(self, name, model, train=None, tuning_s=None):
+        X_fit, y_fit, g_fit = train or self.train
+        X_test, y_test, g_test = self.test
+        self.log(f"{self.label:<9s} {name:<22s} fitting on {len(X_fit)} frames ...")
+        t0 = time.perf_counter()
+        model.fit(X_fit, y_fit, **_fit_kwargs(model, g_fit))
+        t1 = time.perf_counter()
+        self.preds[name] = _predict(model, X_test, g_test)
+        t2 = time.perf_counter()
+        self.scores[name] = self.score(y_test, self.preds[name])
+        timing = {"fit_s": t1 - t0, "predict_ms_per_frame": 1e3 * (t2 - t1) / len(X_test)}
+        note = f"fit {t1 - t0:.1f}s"
+        frozen = getattr(model, "estimator", None)
+        if isinstance(frozen, FrozenEstimator) and id(frozen.estimator) in self._fit_s:
+            base, base_s = self._fit_s[id(frozen.estimator)]
+            timing["frozen_base"], timing["base_fit_s"] = base, base_s
+            note = f"smoother set-up {t1 - t0:.1f}s on the frozen {base} (its fit {base_s:.1f}s)"
+        if tuning_s is not None:
+            timing["tuning_s"] = tuning_s
+            note += f", parameter search {tuning_s:.1f}s"
+        self.timing[name] = timing
+        self._fit_s[id(model)] = (name, t1 - t0)
+        self.log(f"{self.label:<9s} {name:<22s} {self.metric} {self.scores[name]:.4f}  ({note}; "
+                 f"predict {t2 - t1:.1f}s)")
+        return model
 
 
 def _occlusion_reduction(y, X, pred):
@@ -189,25 +265,17 @@ def skeleton_experiments(data, cfg, log):
     forest = lambda **kw: OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj, **kw)
     paper_cascade = lambda: CascadeRegressor(forest(), n_layers=cfg["n_layers"])
     oof_cascade = lambda: CascadeRegressor(forest(), n_layers=cfg["n_layers"], cv=3, learning_rate=0.5)
-    msje, preds, timing = {"Input": mean_sum_joint_error(yte, Xte[:, :60])}, {}, {}
-
-    def run(name, model, X_fit=Xtr, y_fit=ytr, g_fit=gtr):
-        t0 = time.perf_counter()
-        model.fit(X_fit, y_fit, **_fit_kwargs(model, g_fit))
-        t1 = time.perf_counter()
-        preds[name] = _predict(model, Xte, gte)
-        timing[name] = {"fit_s": t1 - t0, "predict_ms_per_frame": 1e3 * (time.perf_counter() - t1) / len(Xte)}
-        msje[name] = mean_sum_joint_error(yte, preds[name])
-        log(f"skeleton  {name:<22s} msJE {msje[name]:.4f}  (fit {t1 - t0:.1f}s)")
-        return model
+    run = _Runner("skeleton", "msJE", mean_sum_joint_error, (Xtr, ytr, gtr), (Xte, yte, gte), log,
+                  scores={"Input": mean_sum_joint_error(yte, Xte[:, :60])})
+    msje, preds, timing = run.scores, run.preds, run.timing
 
     log(f"skeleton  Input                  msJE {msje['Input']:.4f}  ({len(Xtr)} train / {len(Xte)} test frames)")
     run("K-SYS", baselines.ksys_regressor())
     run("RFRA", forest(target="absolute"))
-    Xg, yg, gg = _subsample_sequences(Xtr, ytr, gtr, cfg["gpr_max_train"], rs)
-    run("GPR", baselines.gpr_regressor(random_state=rs), Xg, yg, gg)
-    Xs, ys, gs = _subsample_sequences(Xtr, ytr, gtr, cfg["svr_max_train"], rs)
-    svr = run("SVR", baselines.svr_regressor(n_jobs=nj), Xs, ys, gs)
+    gpr_train = _subsample_sequences(Xtr, ytr, gtr, cfg["gpr_max_train"], rs)
+    run("GPR", baselines.gpr_regressor(random_state=rs), gpr_train)
+    svr_train = _subsample_sequences(Xtr, ytr, gtr, cfg["svr_max_train"], rs)
+    svr = run("SVR", baselines.svr_regressor(n_jobs=nj), svr_train)
     run("KNN", baselines.knn_regressor())
     rfr = run("RFR", forest())
     rfrc = run("RFRC", paper_cascade())
@@ -217,15 +285,16 @@ def skeleton_experiments(data, cfg, log):
     tuned = {}
     makers = (("RFRT", forest), ("RFRCT", paper_cascade), ("RFRCT (out-of-fold)", oof_cascade))
     for name, make in makers[:1] if cfg["quick"] else makers:
-        params, table = tune_smoother(make, Xtr, ytr, gtr, cfg["skeleton_grid"], random_state=rs,
-                                      fraction=cfg["validation_fraction"])
-        tuned[name] = {"chosen": params, "grid": table}
-        log(f"skeleton  {name}: chose bandwidth={params['bandwidth']}, alpha={params['alpha']}")
+        params, table, seconds = tune_smoother(make, Xtr, ytr, gtr, cfg["skeleton_grid"], random_state=rs,
+                                               fraction=cfg["validation_fraction"])
+        tuned[name] = {"chosen": params, "grid": table, "tuning_s": seconds}
+        log(f"skeleton  {name}: chose bandwidth={params['bandwidth']}, alpha={params['alpha']} ({seconds:.1f}s)")
     for name, _ in makers:  # quick mode: the RFRT choice serves the cascades too
         tuned.setdefault(name, {"chosen": tuned["RFRT"]["chosen"], "grid": "same as RFRT (--quick)"})
     bases = {"RFRT": rfr, "RFRCT": rfrc, "RFRCT (out-of-fold)": rfrc_oof}
     for name, base in bases.items():
-        run(name, TemporalSmoother(FrozenEstimator(base), **tuned[name]["chosen"]))
+        run(name, TemporalSmoother(FrozenEstimator(base), **tuned[name]["chosen"]),
+            tuning_s=tuned[name].get("tuning_s"))
     run("RFRT (paper h=0.01, a=0.5)", TemporalSmoother(FrozenEstimator(rfr), bandwidth=0.01, alpha=0.5))
     run("RFRT (auto h)", TemporalSmoother(forest(), alpha=0.5))
     run("RFRT offline", TemporalSmoother(FrozenEstimator(rfr), mode="offline", **tuned["RFRT"]["chosen"]))
@@ -236,11 +305,13 @@ def skeleton_experiments(data, cfg, log):
     if cfg["quick"]:
         tuned["SVRT (SVR + temporal)"] = {"chosen": tuned["RFRT"]["chosen"], "grid": "same as RFRT (--quick)"}
     else:
-        params, table = tune_smoother(lambda: baselines.svr_regressor(n_jobs=nj), Xs, ys, gs, cfg["skeleton_grid"],
-                                      random_state=rs, fraction=cfg["validation_fraction"])
-        tuned["SVRT (SVR + temporal)"] = {"chosen": params, "grid": table}
+        params, table, seconds = tune_smoother(lambda: baselines.svr_regressor(n_jobs=nj), *svr_train,
+                                               cfg["skeleton_grid"], random_state=rs,
+                                               fraction=cfg["validation_fraction"])
+        tuned["SVRT (SVR + temporal)"] = {"chosen": params, "grid": table, "tuning_s": seconds}
     params = tuned["SVRT (SVR + temporal)"]["chosen"]
-    run("SVRT (SVR + temporal)", TemporalSmoother(FrozenEstimator(svr), **params))
+    run("SVRT (SVR + temporal)", TemporalSmoother(FrozenEstimator(svr), **params),
+        tuning_s=tuned["SVRT (SVR + temporal)"].get("tuning_s"))
     run("One Euro (on ST)", OneEuroFilter())
     run("Holt / Kinect SDK (on ST)", HoltFilter())
     run("RFR + One Euro", OneEuroFilter(estimator=FrozenEstimator(rfr)))
@@ -328,35 +399,28 @@ def tag_experiments(data, cfg, log):
     Xtr, ytr, gtr, Xte, yte, gte = t.X_train, t.tags_train, t.groups_train, t.X_test, t.tags_test, t.groups_test
     rs = cfg["random_state"]
     rfr_tag = lambda: baselines.rfr_tagger(cfg["n_estimators"], cfg["min_samples_leaf"], random_state=rs)
-    rms, preds = {}, {}
-
-    def run(name, model, X_fit=Xtr, y_fit=ytr, g_fit=gtr):
-        t0 = time.perf_counter()
-        model.fit(X_fit, y_fit, **_fit_kwargs(model, g_fit))
-        preds[name] = _predict(model, Xte, gte)
-        rms[name] = tag_rms_error(yte, preds[name])
-        log(f"tags      {name:<22s} RMS {rms[name]:.4f}  (fit {time.perf_counter() - t0:.1f}s)")
-        return model
+    run = _Runner("tags", "RMS", tag_rms_error, (Xtr, ytr, gtr), (Xte, yte, gte), log)
 
     run("K-SYS", baselines.ksys_tagger())
     knn = baselines.knn_tagger()
-    params, _ = tune_smoother(lambda: baselines.knn_tagger(), Xtr, ytr, gtr, cfg["tag_grid"], bounds=(0.0, 1.0),
-                              random_state=rs, fraction=cfg["validation_fraction"])
-    run("KNNS", TemporalSmoother(knn, bounds=(0.0, 1.0), **params))
-    Xg, yg, gg = _subsample_sequences(Xtr, ytr, gtr, cfg["gpr_max_train"], rs)
-    run("GPR", baselines.gpr_tagger(random_state=rs), Xg, yg, gg)
+    params, _, seconds = tune_smoother(lambda: baselines.knn_tagger(), Xtr, ytr, gtr, cfg["tag_grid"],
+                                       bounds=(0.0, 1.0), random_state=rs, fraction=cfg["validation_fraction"])
+    run("KNNS", TemporalSmoother(knn, bounds=(0.0, 1.0), **params), tuning_s=seconds)
+    run("GPR", baselines.gpr_tagger(random_state=rs), _subsample_sequences(Xtr, ytr, gtr, cfg["gpr_max_train"], rs))
     run("SVR", baselines.svr_tagger())
     run("LR", baselines.lr_tagger())
     rfr = run("RFR", rfr_tag())
     log("tags      tuning h_tag and alpha on a hold-out split of the training sequences ...")
-    params, table = tune_smoother(rfr_tag, Xtr, ytr, gtr, cfg["tag_grid"], bounds=(0.0, 1.0), random_state=rs,
-                                  fraction=cfg["validation_fraction"])
-    log(f"tags      RFRT: chose bandwidth={params['bandwidth']}, alpha={params['alpha']}")
-    run("RFRT", TemporalSmoother(FrozenEstimator(rfr), bounds=(0.0, 1.0), **params))
+    params, table, seconds = tune_smoother(rfr_tag, Xtr, ytr, gtr, cfg["tag_grid"], bounds=(0.0, 1.0),
+                                           random_state=rs, fraction=cfg["validation_fraction"])
+    log(f"tags      RFRT: chose bandwidth={params['bandwidth']}, alpha={params['alpha']} ({seconds:.1f}s)")
+    run("RFRT", TemporalSmoother(FrozenEstimator(rfr), bounds=(0.0, 1.0), **params), tuning_s=seconds)
     run("RFRT (paper h=0.03, a=0.5)", TemporalSmoother(FrozenEstimator(rfr), bounds=(0.0, 1.0), bandwidth=0.03))
-    run("RFRT offline", TemporalSmoother(FrozenEstimator(rfr), bounds=(0.0, 1.0), mode="offline", **params))
-    return {"rms": rms, "tuning": {"RFRT": {"chosen": params, "grid": table}}, "_preds": preds,
-            "_test": (yte, gte)}
+    run("RFRT offline", TemporalSmoother(FrozenEstimator(rfr), bounds=(0.0, 1.0), mode="offline", **params),
+        tuning_s=seconds)
+    return {"rms": run.scores, "timing": run.timing, "tuning": {"RFRT": {"chosen": params, "grid": table,
+                                                                          "tuning_s": seconds}},
+            "_preds": run.preds, "_test": (yte, gte)}
 
 
 def tag_training_size(data, cfg, log, tag_params):
@@ -407,8 +471,8 @@ def throw_experiment(cfg, log):
     rs = cfg["random_state"]
     t = load_paper_splits(scale=cfg["throw_scale"], action="throw", random_state=rs).tagging
     forest = lambda: baselines.rfr_tagger(cfg["n_estimators"], cfg["min_samples_leaf"], random_state=rs)
-    params, _ = tune_smoother(forest, t.X_train, t.tags_train, t.groups_train, cfg["tag_grid"], bounds=(0.0, 1.0),
-                              random_state=rs, fraction=cfg["validation_fraction"])
+    params, _, _ = tune_smoother(forest, t.X_train, t.tags_train, t.groups_train, cfg["tag_grid"],
+                                 bounds=(0.0, 1.0), random_state=rs, fraction=cfg["validation_fraction"])
     rfrt = TemporalSmoother(forest(), bounds=(0.0, 1.0), **params).fit(t.X_train, t.tags_train, groups=t.groups_train)
     ksys = baselines.ksys_tagger().fit(t.X_train, t.tags_train)
     rfr = forest().fit(t.X_train, t.tags_train)
@@ -486,23 +550,35 @@ def main(argv=None):
     parser.add_argument("--random-state", type=int, default=0)
     parser.add_argument("--n-jobs", type=int, default=2, help="jobs for fitting forests (default 2)")
     args = parser.parse_args(argv)
-    log = Progress()
+    log = Progress(STEP_SHARE["quick" if args.quick else "full"])
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
     cfg = _config(args.quick, args.random_state, args.n_jobs)
+    log.step("data")
     log("data      load_paper_splits() ...")
     data = _thin_tests(load_paper_splits(random_state=args.random_state), cfg["test_fraction"])
     results = {"config": cfg, "paper": PAPER}
+    log.step("skeleton")
     results["skeleton"] = skeleton_experiments(data, cfg, log)
+    log.step("skeleton sweeps")
     results["skeleton_sweeps"] = skeleton_sweeps(data, cfg, log)
+    log.step("exemplar coverage")
     results["exemplar_coverage"] = exemplar_coverage(cfg, log)
+    log.step("tags")
     results["tag"] = tag_experiments(data, cfg, log)
     tag_params = results["tag"]["tuning"]["RFRT"]["chosen"]
+    log.step("tag training size")
     results["tag_training_size"] = tag_training_size(data, cfg, log, tag_params)
+    log.step("tag sweeps")
     results["tag_sweeps"] = tag_sweeps(data, cfg, log, tag_params)
+    log.step("throw")
     results["throw"] = throw_experiment(cfg, log)
+    log.step("runtime")
     results["runtime_ms_per_frame"] = runtime(data, cfg, log, tag_params)
+    log.step("figures")
     results["figures"] = figures(results, data, out_dir, log)
+    log.step(None)
+    results["step_s"] = log.steps
     results["elapsed_s"] = time.perf_counter() - log.start
     report = markdown(results)
     (out_dir / "paper.md").write_text(report)

@@ -38,39 +38,38 @@ def figures(results, data, out_dir, log):
         written.append(name)
 
     sk = results["skeleton"]
-    names = [n for n in sk["msJE"]]
-    fig, ax = plt.subplots(figsize=(9, 4))
-    ax.barh(names[::-1], [sk["msJE"][n] for n in names[::-1]], color="tab:blue")
-    ax.set_xlabel("msJE (m)")
+    paper = results["paper"]
+    fig, ax = plt.subplots(figsize=(9, 4.5), layout="constrained")
+    _bars(ax, sk["msJE"], paper["skeleton"], "msJE (m)", color="tab:blue", reference="Input")
     ax.set_title("Fig. 6(a): skeleton correction, generated test set")
     save(fig, "fig6a.png")
 
-    # Fig. 6(b): four occluded test frames where RFRC helps most: GT, ST, K-SYS, RFRC
+    # Fig. 6(b): four occluded test frames where RFRC helps most, one row each:
+    # GT, then ST, K-SYS and RFRC each over the GT (dashed grey), with their errors
     c = data.correction
     preds = sk["_preds"]
-    gain = sum_joint_errors(c.y_test, c.X_test[:, :60]) - sum_joint_errors(c.y_test, preds["RFRC"])
-    occluded = np.any(c.X_test[:, 60:] < 0.5, axis=1)
-    candidates = np.flatnonzero(occluded)
-    picks = candidates[np.argsort(gain[candidates])[::-1]]
+    methods = {"GT": c.y_test, "ST": c.X_test[:, :60], "K-SYS": preds["K-SYS"], "RFRC": preds["RFRC"]}
+    errors = {name: sum_joint_errors(c.y_test, rows) for name, rows in methods.items() if name != "GT"}
+    gain = errors["ST"] - errors["RFRC"]
+    occluded = np.flatnonzero(np.any(c.X_test[:, 60:] < 0.5, axis=1))
     chosen = []
-    for i in picks:  # distinct sequences
+    for i in occluded[np.argsort(gain[occluded])[::-1]]:  # distinct sequences
         if all(c.groups_test[i] != c.groups_test[j] for j in chosen):
             chosen.append(i)
         if len(chosen) == 4:
             break
-    fig, axes = plt.subplots(len(chosen), 4, figsize=(10, 2.8 * len(chosen)), squeeze=False)
+    colors = {"GT": "black", "ST": "tab:red", "K-SYS": "tab:orange", "RFRC": "tab:blue"}
+    fig, axes = plt.subplots(len(chosen), 4, figsize=(10, 3.2 * len(chosen)), squeeze=False, layout="constrained")
     for row, i in enumerate(chosen):
-        for col, (title, frame) in enumerate(
-            (("GT", c.y_test[i]), ("ST", c.X_test[i]), ("K-SYS", preds["K-SYS"][i]), ("RFRC", preds["RFRC"][i]))
-        ):
-            ax = axes[row, col]
-            plotting.plot_skeleton(ax, frame, view="front")
-            ax.set_title(title if row == 0 else "")
-            ax.set_xticks([])
-            ax.set_yticks([])
-            ax.set_xlabel("")
-            ax.set_ylabel("")
-    fig.suptitle("Fig. 6(b): example test frames")
+        # confidences of the input on every panel: hollow markers are the joints the tracker inferred
+        frames = {name: rows[i] if name == "GT" else np.concatenate([rows[i], c.X_test[i, 60:]])
+                  for name, rows in methods.items()}
+        plotting.plot_skeletons(frames, overlay="GT", colors=[colors[n] for n in frames], axes=axes[row])
+        for ax, name in zip(axes[row], frames):
+            ax.set_title(name if name == "GT" else f"{name}: {errors[name][i]:.2f} m")
+        axes[row, 0].set_ylabel(f"sequence {c.groups_test[i]}, frame {i}\n{axes[row, 0].get_ylabel()}")
+    fig.suptitle("Fig. 6(b): occluded test frames where RFRC helps most (dashed: GT; title: sum of joint "
+                 "errors; hollow: inferred joints)", fontsize=10)
     save(fig, "fig6b.png")
 
     sw = results["skeleton_sweeps"]
@@ -83,10 +82,8 @@ def figures(results, data, out_dir, log):
     save(fig, "fig7.png")
 
     tg = results["tag"]
-    names = list(tg["rms"])
-    fig, ax = plt.subplots(figsize=(8, 3.5))
-    ax.barh(names[::-1], [tg["rms"][n] for n in names[::-1]], color="tab:green")
-    ax.set_xlabel("tag RMS")
+    fig, ax = plt.subplots(figsize=(8, 4), layout="constrained")
+    _bars(ax, tg["rms"], paper["tag"], "tag RMS", color="tab:green")
     ax.set_title("Fig. 8(a): tag prediction, generated test set")
     save(fig, "fig8a.png")
 
@@ -102,7 +99,7 @@ def figures(results, data, out_dir, log):
 
     yte, gte = tg["_test"]
     seqs = [s for s in dict.fromkeys(gte)][:3]
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.2))
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6), layout="constrained")
     for ax, s in zip(axes, seqs):
         rows = gte == s
         plotting.plot_tag_curves(ax, {
@@ -123,6 +120,24 @@ def figures(results, data, out_dir, log):
     save(fig, "fig9.png")
     log(f"figures   wrote {', '.join(written)}")
     return written
+
+
+def _bars(ax, scores, paper, xlabel, *, color, reference=None):
+    """Horizontal bars of ``scores``, the paper's value of each method as a black tick, and
+    a dashed line at ``scores[reference]`` (the input), so that a bar is read against both."""
+    names = list(scores)[::-1]
+    y = np.arange(len(names))
+    ax.barh(y, [scores[n] for n in names], color=color, label="skpose, generated data")
+    ax.set_yticks(y, names)
+    known = [(k, paper[n]) for k, n in enumerate(names) if paper.get(n) is not None]
+    if known:
+        ax.plot([v for _, v in known], [k for k, _ in known], linestyle="none", marker="|", markersize=14,
+                markeredgewidth=2.5, color="black", label="paper (its own data)")
+    if reference is not None:
+        ax.axvline(scores[reference], color="0.3", linestyle="--", linewidth=1,
+                   label=f"{reference} ({scores[reference]:.3f})")
+    ax.set_xlabel(xlabel)
+    ax.legend(loc="lower right", fontsize=8)
 
 
 def _fmt(v, digits=4):
@@ -155,6 +170,14 @@ def markdown(results):
     lines += ["", "Chosen by hold-out grid search (bandwidth in normalised units, alpha):", ""]
     for name, t in sk["tuning"].items():
         lines.append(f"- {name}: bandwidth = {t['chosen']['bandwidth']}, alpha = {t['chosen']['alpha']}")
+    lines += ["", "Time of each fit on the training set (seconds; a smoother around a frozen model refits nothing:"
+              " its set-up, the frozen model's own fit and the parameter search are listed apart) and of"
+              " predicting the test set (ms per frame, whole batch):", "",
+              "| method | fit | frozen model's fit | parameter search | predict (ms/frame) |", "|---|---|---|---|---|"]
+    for name, t in sk.get("timing", {}).items():
+        base = f"{t['base_fit_s']:.1f} ({t['frozen_base']})" if "base_fit_s" in t else "—"
+        search = f"{t['tuning_s']:.1f}" if "tuning_s" in t else "—"
+        lines.append(f"| {name} | {t['fit_s']:.1f} | {base} | {search} | {t['predict_ms_per_frame']:.3f} |")
     lines += ["", "Error reduction against the input on inferred (occluded) and tracked joints"
               " (paper: 44 % and 16 % with and without occlusion):", "",
               "| model | inferred joints | tracked joints | share of joints inferred |", "|---|---|---|---|"]
@@ -206,11 +229,12 @@ def markdown(results):
         pr = paper["runtime_ms_per_frame"]["RFR (skeleton)"].get(T)
         pt = paper["runtime_ms_per_frame"]["RFRT (tag)"].get(T)
         lines.append(f"| {T} | {rt['RFR (skeleton)'][T]:.3f} | {_fmt(pr, 1)} | {rt['RFRT (tag)'][T]:.3f} | {_fmt(pt, 1)} |")
+    if results.get("step_s"):
+        lines += ["", "## Run time of each step (seconds)", "", "| step | seconds |", "|---|---|"]
+        lines += [f"| {name} | {sec:.0f} |" for name, sec in results["step_s"].items()]
     if results.get("figures"):
         lines += ["", "## Figures", ""] + [f"![{f}]({f})" for f in results["figures"]]
     return "\n".join(lines) + "\n"
-
-
 
 
 if __name__ == "__main__":

@@ -187,9 +187,9 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
             if groups is not None and has_fit_parameter(self.estimator_, "groups"):
                 params["groups"] = groups
         n_steps = 3 if self.bandwidth == "auto" else 2
-        frozen = " (frozen: not refitted)" if isinstance(self.estimator_, FrozenEstimator) else ""
-        with timed("TemporalSmoother", f"(step 1 of {n_steps}) fit {type(self._base()).__name__}{frozen}",
-                   self.verbose):
+        base = self._base()
+        what = f"{type(base.estimator).__name__}, frozen" if isinstance(base, FrozenEstimator) else type(base).__name__
+        with timed("TemporalSmoother", f"(step 1 of {n_steps}) fit {what}", self.verbose):
             self.estimator_.fit(X, y, **params)
         self._single_output = y.ndim == 1
         self.n_outputs_ = 1 if y.ndim == 1 else y.shape[1]

@@ -260,7 +260,7 @@ def _as_panels(frames, titles):
 
 @fill_doc
 @validate_args({"skeleton": SKELETON, "titles": ["array-like", None], "overlay_kwargs": [dict, None],
-                "projection": [StrOptions({"3d"}), None]})
+                "projection": [StrOptions({"3d"}), None], "axes": ["array-like", None]})
 def plot_skeletons(
     frames,
     *,
@@ -272,14 +272,16 @@ def plot_skeletons(
     colors=None,
     projection=None,
     panel_size=(2.4, 3.6),
+    axes=None,
     **line_kwargs,
 ):
-    """A figure with skeletons side by side in one row, on shared axis limits.
+    """Skeletons side by side in one row, on shared axis limits.
 
     For instance the paper's Fig. 6(b): ground truth, tracker input and two
     corrections of one frame, e.g. ``{"GT": gt, "ST": st, "K-SYS": ksys,
     "RFRC": rfrc}`` with ``overlay="GT"`` to draw the ground truth dashed
-    under every other panel.
+    under every other panel. Several frames, one row each, go into one
+    figure through ``axes``: the rows of ``plt.subplots(n_rows, n_panels)``.
 
     Parameters
     ----------
@@ -304,7 +306,10 @@ def plot_skeletons(
     projection : {None, "3d"}, default=None
         ``"3d"`` draws on 3-D axes.
     panel_size : (float, float), default=(2.4, 3.6)
-        Width and height of one panel in inches.
+        Width and height of one panel in inches (of a new figure).
+    axes : sequence of matplotlib Axes, default=None
+        Draw into these, one per frame, instead of a new figure
+        (``projection`` and ``panel_size`` are then the axes' own).
     **line_kwargs
         Passed to :func:`plot_skeleton` for every panel's skeleton.
 
@@ -312,7 +317,7 @@ def plot_skeletons(
     -------
     fig : matplotlib Figure
         One axes per frame (``fig.axes``), created with ``pyplot`` (close it
-        with ``plt.close(fig)`` when done).
+        with ``plt.close(fig)`` when done); with ``axes``, their figure.
 
     Examples
     --------
@@ -329,6 +334,10 @@ def plot_skeletons(
     >>> fig.axes[0].get_xlim() == fig.axes[1].get_xlim()
     True
     >>> plt.close(fig)
+    >>> fig, grid = plt.subplots(2, 2)                   # two frames, one row each
+    >>> for row, k in zip(grid, (20, 40)):
+    ...     _ = plot_skeletons({"GT": data.y[k], "ST": data.X[k]}, overlay="GT", axes=row)
+    >>> plt.close(fig)
     """
     _require_matplotlib()
     import matplotlib.pyplot as plt
@@ -338,6 +347,11 @@ def plot_skeletons(
     n = len(items)
     if n == 0:
         raise ValueError("frames is empty: nothing to plot.")
+    if axes is not None:
+        axes = list(np.ravel(np.asarray(axes, dtype=object)))
+        if len(axes) != n:
+            raise ValueError(f"{len(axes)} axes for {n} frames.")
+        projection = "3d" if _is_3d(axes[0]) else None
     three_d = projection == "3d"
 
     skip = None
@@ -368,16 +382,19 @@ def plot_skeletons(
     style = {"color": "0.6", "linestyle": "--", "linewidth": 1.0, "show_joints": False, "zorder": 1}
     style.update(overlay_kwargs or {})
 
-    width, height = panel_size
-    fig, axes = plt.subplots(
-        1,
-        n,
-        figsize=(width * n, height),
-        squeeze=False,
-        subplot_kw={"projection": "3d"} if three_d else None,
-        layout="constrained",
-    )
-    axes = axes[0]
+    if axes is None:
+        width, height = panel_size
+        fig, grid = plt.subplots(
+            1,
+            n,
+            figsize=(width * n, height),
+            squeeze=False,
+            subplot_kw={"projection": "3d"} if three_d else None,
+            layout="constrained",
+        )
+        axes = grid[0]
+    else:
+        fig = axes[0].figure
     drawn = []
     for k, (ax, frame) in enumerate(zip(axes, items)):
         if under is not None and k != skip:
@@ -497,7 +514,8 @@ def plot_sweep(ax, x, curves, *, xlabel, ylabel, yerr=None, marker="o", legend=T
     ----------
     ax : matplotlib Axes
     x : array-like of shape (n_values,)
-        Parameter values, e.g. numbers of trees or leaf sizes.
+        Parameter values, e.g. numbers of trees or leaf sizes; when all are
+        whole numbers the axis gets whole-number ticks only.
     curves : dict of str to array-like of shape (n_values,)
         The measured value of each method at every ``x``.
     xlabel, ylabel : str
@@ -552,6 +570,11 @@ def plot_sweep(ax, x, curves, *, xlabel, ylabel, yerr=None, marker="o", legend=T
         else:
             (line,) = ax.plot(xs, ys, marker=marker, label=str(name), **line_kwargs)
             artists.append(line)
+    if np.all(xs == np.round(xs)):
+        # a count (trees, folds, leaf size): whole-number ticks only
+        from matplotlib.ticker import MaxNLocator
+
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     if legend and artists:

@@ -20,15 +20,18 @@ def reference(monkeypatch):
     return use
 
 
-def test_tree_traversal_is_bit_identical(reference):
-    X, Y, _, _ = toy_skeletons(n_frames=20, n_sequences=3, random_state=1)
+@pytest.mark.parametrize("n", [40, 300])  # compiled traversal; a batch of more than one block
+def test_tree_traversal_is_bit_identical(reference, n):
+    X, Y, _, _ = toy_skeletons(n_frames=100, n_sequences=3, random_state=1)
     model = OffsetForestRegressor(n_estimators=12, random_state=0).fit(X, Y)
-    F = model.normalizer_.transform(X[:40])
+    F = model.normalizer_.transform(X[:n])
     table = model.leaf_table_
     fast_rows, fast_mean = table.rows(F), table.mean(F)
     reference(True)
     np.testing.assert_array_equal(fast_rows, table.rows(F))
     np.testing.assert_array_equal(fast_mean, table.mean(F))
+    # one frame at a time (a stream) gives the batch's bits
+    np.testing.assert_array_equal(np.vstack([table.mean(F[i:i + 1]) for i in range(0, n, 37)]), fast_mean[::37])
 
 
 @pytest.mark.parametrize("d, sigma, bounds", [(60, 0.03, None), (60, 0.5, None), (60, 3.0, None),

@@ -217,6 +217,22 @@ def test_sweep(plt, plotting):
         plotting.plot_sweep(ax, trees, {"RFR": [1, 2]}, xlabel="", ylabel="")
 
 
+def test_sweep_of_a_count_has_whole_number_ticks(plt, plotting):
+    fig, ax = plt.subplots()
+    plotting.plot_sweep(ax, [4, 6, 8], {"RFRT": [0.13, 0.12, 0.12]}, xlabel="folds", ylabel="RMS")
+    ticks = ax.get_xticks()
+    assert len(ticks) > 1 and np.all(ticks == np.round(ticks))
+
+
+def test_skeletons_into_given_axes(plt, plotting):
+    fig, grid = plt.subplots(2, 2)
+    st = POSITIONS + 0.05
+    assert plotting.plot_skeletons({"GT": POSITIONS, "ST": st}, overlay="GT", axes=grid[1]) is fig
+    assert [ax.get_title() for ax in grid[1]] == ["GT", "ST"] and not grid[0, 0].lines
+    with pytest.raises(ValueError, match="2 axes for 3 frames"):
+        plotting.plot_skeletons([POSITIONS, st, st], axes=grid[0])
+
+
 def test_import_without_matplotlib(monkeypatch):
     # None in sys.modules makes "import matplotlib" (and any submodule) raise ImportError
     monkeypatch.setitem(sys.modules, "matplotlib", None)
