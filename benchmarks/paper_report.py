@@ -24,6 +24,7 @@ def figures(results, data, out_dir, log):
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        from matplotlib.ticker import MaxNLocator
 
         from skpose import plotting
     except ImportError:
@@ -59,7 +60,7 @@ def figures(results, data, out_dir, log):
         if len(chosen) == 4:
             break
     colors = {"GT": "black", "ST": "tab:red", "K-SYS": "tab:orange", "RFRC": "tab:blue"}
-    fig, axes = plt.subplots(len(chosen), 4, figsize=(10, 3.2 * len(chosen)), squeeze=False, layout="constrained")
+    fig, axes = plt.subplots(len(chosen), 4, figsize=(9, 3.3 * len(chosen)), squeeze=False, layout="constrained")
     for row, i in enumerate(chosen):
         # confidences of the input on every panel: hollow markers are the joints the tracker inferred
         frames = {name: rows[i] if name == "GT" else np.concatenate([rows[i], c.X_test[i, 60:]])
@@ -67,13 +68,16 @@ def figures(results, data, out_dir, log):
         plotting.plot_skeletons(frames, overlay="GT", colors=[colors[n] for n in frames], axes=axes[row])
         for ax, name in zip(axes[row], frames):
             ax.set_title(name if name == "GT" else f"{name}: {errors[name][i]:.2f} m")
-        axes[row, 0].set_ylabel(f"sequence {c.groups_test[i]}, frame {i}\n{axes[row, 0].get_ylabel()}")
+            ax.xaxis.set_major_locator(MaxNLocator(2, steps=[1, 2, 5, 10]))
+            ax.tick_params(labelsize=8)
+        frame = i - np.flatnonzero(c.groups_test == c.groups_test[i])[0]
+        axes[row, 0].set_ylabel(f"sequence {c.groups_test[i]}, frame {frame}\n{axes[row, 0].get_ylabel()}")
     fig.suptitle("Fig. 6(b): occluded test frames where RFRC helps most (dashed: GT; title: sum of joint "
                  "errors; hollow: inferred joints)", fontsize=10)
     save(fig, "fig6b.png")
 
     sw = results["skeleton_sweeps"]
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.5), layout="constrained")
     plotting.plot_sweep(axes[0], sw["trees"]["x"], {k: v for k, v in sw["trees"].items() if k != "x" and v},
                         xlabel="number of trees", ylabel="msJE (m)")
     plotting.plot_sweep(axes[1], sw["leaf_size"]["x"], {k: v for k, v in sw["leaf_size"].items() if k != "x" and v},
@@ -88,7 +92,7 @@ def figures(results, data, out_dir, log):
     save(fig, "fig8a.png")
 
     ts = results["tag_training_size"]
-    fig, ax = plt.subplots(figsize=(5, 3.5))
+    fig, ax = plt.subplots(figsize=(5, 3.5), layout="constrained")
     plotting.plot_sweep(
         ax, ts["train_folds"], {k: [v["mean"] for v in ts[k]] for k in ("RFRT", "K-SYS")},
         xlabel="training folds N_t (of 10)", ylabel="tag RMS",
@@ -111,7 +115,7 @@ def figures(results, data, out_dir, log):
     save(fig, "fig8c.png")
 
     sw = results["tag_sweeps"]
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.5), layout="constrained")
     plotting.plot_sweep(axes[0], sw["trees"]["x"], {k: sw["trees"][k] for k in ("RFR", "RFRT")},
                         xlabel="number of trees", ylabel="tag RMS")
     plotting.plot_sweep(axes[1], sw["leaf_size"]["x"], {k: sw["leaf_size"][k] for k in ("RFR", "RFRT")},
@@ -137,7 +141,7 @@ def _bars(ax, scores, paper, xlabel, *, color, reference=None):
         ax.axvline(scores[reference], color="0.3", linestyle="--", linewidth=1,
                    label=f"{reference} ({scores[reference]:.3f})")
     ax.set_xlabel(xlabel)
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
 
 
 def _fmt(v, digits=4):

@@ -90,7 +90,7 @@ __version__ = "0.1.0"
 
 # Imported on first access (PEP 562): the generator needs scipy.signal and the
 # baselines more of scikit-learn, which ``import skpose`` should not pay for.
-_LAZY_SUBMODULES = ("baselines", "datasets", "plotting")
+_LAZY_SUBMODULES = ("baselines", "datasets", "export", "plotting")
 
 
 def __getattr__(name):
@@ -103,6 +103,7 @@ def __getattr__(name):
 
 def __dir__():
     return sorted(set(globals()) | set(_LAZY_SUBMODULES))
+
 
 __all__ = [
     "Candidates",
