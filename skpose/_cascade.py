@@ -12,6 +12,7 @@ from ._candidates import Candidates
 from ._folds import out_of_fold_predict, sequence_cv
 from ._forest import default_estimator
 from ._offset import _BaseOffsetRegressor
+from ._state import DerivedStateMixin
 from ._targets import SkeletonTargetTagsMixin
 from ._validation import check_fitted, check_groups, validate_skeleton_data
 from ._verbose import VERBOSE, timed
@@ -19,7 +20,7 @@ from ._verbose import VERBOSE, timed
 __all__ = ["CascadeRegressor"]
 
 
-class CascadeRegressor(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
+class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
     """Cascaded offset regression, RFRC (Shen et al. 2012, Sec. 3.3.3).
 
     Layer 0 is Eq. 7-8: :math:`CT^{(1)} = ST + \\lambda(ST) f^{(0)}(H(ST))`. Layer

@@ -15,12 +15,9 @@ __all__ = ["LeafTable"]
 
 # Up to this many frames the compiled traversal (one call for all trees) wins;
 # beyond it scikit-learn's per-tree Cython apply does, its nodes being packed
-# structs. Both reach the same leaves and accumulate in the same order.
+# structs. Both reach the same leaves. The compiled mean wins at every size
+# (about 5x numpy's gather-and-add per tree); both add in the same order.
 _COMPILED_MAX_ROWS = 64
-# Frames per block of the numpy accumulation: a block's float64 sums (256 x 60
-# x 8 bytes) stay in the CPU cache while every tree adds to them, instead of the
-# whole batch's sums streaming through memory once per tree.
-_BLOCK_ROWS = 256
 
 
 def _stack(trees, node_rows):
@@ -96,20 +93,13 @@ class LeafTable:
         rows = self.rows(features)
         if _fastpath.available():
             return _fastpath.leaf_mean(self.values, rows)
-        # Tree-by-tree accumulation, block by block: the same operations for one
-        # frame as for many, so a streamed frame gets bit-identical output to a
-        # batch (and to the compiled kernel, which adds in the same order).
-        out = np.empty((rows.shape[0], self.n_outputs))
-        leaf = np.empty((min(_BLOCK_ROWS, rows.shape[0]), self.n_outputs), dtype=self.values.dtype)
-        for start in range(0, rows.shape[0], _BLOCK_ROWS):
-            block, acc = rows[start:start + _BLOCK_ROWS], out[start:start + _BLOCK_ROWS]
-            gathered = leaf[: block.shape[0]]
-            acc[...] = 0.0
-            for t in range(self.n_trees):
-                np.take(self.values, block[:, t], axis=0, out=gathered)
-                acc += gathered
-            acc /= self.n_trees
-        return out
+        # Tree-by-tree accumulation: the same operations for one frame as for many,
+        # so a streamed frame gets bit-identical output to a batch (and to the
+        # compiled kernel, which adds in the same order).
+        acc = np.zeros((rows.shape[0], self.n_outputs))
+        for t in range(self.n_trees):
+            acc += self.values[rows[:, t]]
+        return acc / self.n_trees
 
     def __reduce__(self):
         # Derived from the trees: pickle the forest (stored once by pickle's memo when

@@ -8,7 +8,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from ._docs import fill_doc
 from ._params import SKELETON, validate_args
-from ._reduce import row_sum
+from ._reduce import row_norm
 from ._skeleton import get_skeleton
 from ._validation import check_positions, split_skeleton_rows, validate_skeleton_data
 
@@ -48,11 +48,15 @@ def bone_directions(positions, skeleton="kinect20"):
 def _directions(positions, sk):
     """:func:`bone_directions` on a validated (n, J, 3) array (the per-frame path)."""
     bones = sk.bones
-    vec = positions[:, bones] - positions[:, sk.parent_index[bones]]
-    norm = np.sqrt(row_sum(vec * vec))[..., None]
+    # np.take, not positions[:, bones]: several times faster on the strided row views
+    vec = np.take(positions, bones, axis=1) - np.take(positions, sk.parent_index[bones], axis=1)
+    norm = row_norm(vec)[..., None]
     # Bones shorter than this carry no direction (coincident joints, float noise).
     tiny = np.finfo(np.float64).tiny / np.finfo(np.float64).eps
-    return np.divide(vec, norm, out=np.zeros_like(vec), where=norm > tiny)
+    ok = norm > tiny
+    if ok.all():  # the usual case, without the slower masked division
+        return vec / norm
+    return np.divide(vec, norm, out=np.zeros_like(vec), where=ok)
 
 
 @fill_doc

@@ -9,7 +9,7 @@ batch.
 
 import numpy as np
 
-__all__ = ["row_sum", "row_mean"]
+__all__ = ["row_sum", "row_mean", "row_norm"]
 
 
 def row_sum(a):
@@ -21,3 +21,16 @@ def row_mean(a):
     """Mean over the last axis, layout-independent."""
     return row_sum(a) / a.shape[-1]
 
+
+
+def row_norm(a):
+    """Euclidean length over a short last axis (3-D vectors), components added in order.
+
+    The sum is written out component by component: the same order for any
+    layout and batch size, and on (n, J, 3) arrays several times faster than
+    numpy's reduction over an axis of three.
+    """
+    total = a[..., 0] * a[..., 0]
+    for k in range(1, a.shape[-1]):
+        total += a[..., k] * a[..., k]
+    return np.sqrt(total)

@@ -7,7 +7,7 @@ from sklearn.utils._param_validation import StrOptions
 
 from ._docs import fill_doc
 from ._params import SKELETON, validate_args
-from ._reduce import row_mean, row_sum
+from ._reduce import row_mean, row_norm, row_sum
 from ._skeleton import get_skeleton
 from ._validation import check_positions
 
@@ -19,7 +19,7 @@ def scale_from_positions(positions, skeleton, method="paper"):
     sk = get_skeleton(skeleton)
     stable = sk.stable_indices
     parents = sk.parent_index[stable]
-    lengths = np.sqrt(row_sum((positions[:, stable] - positions[:, parents]) ** 2))
+    lengths = row_norm(np.take(positions, stable, axis=1) - np.take(positions, parents, axis=1))
     # lambda(j, j_o): ratio of each stable bone to its template length.
     ratios = np.ascontiguousarray(lengths / sk.template_bone_lengths[stable - 1])
     if method == "median":

@@ -1,6 +1,8 @@
-"""Saved state without derived caches: they are rebuilt from the fitted attributes on load."""
+"""Saved state of skpose's estimators: no derived caches, and parameters added later take defaults."""
 
 from __future__ import annotations
+
+import inspect
 
 __all__ = ["DerivedStateMixin"]
 
@@ -12,6 +14,10 @@ class DerivedStateMixin:
     attributes: saving them would double a file and, for skops, put private
     helper types into it that a loader would have to trust. Subclasses extend
     ``_derived_attributes`` and ``_rebuild_derived`` of their bases.
+
+    A file written before a parameter existed (``verbose`` came after skpose
+    0.1.0) loads with that parameter at its default, so the model predicts,
+    clones and shows its parameters as a new one would.
     """
 
     _derived_attributes = ()
@@ -23,7 +29,12 @@ class DerivedStateMixin:
         return state
 
     def __setstate__(self, state):
-        super().__setstate__(state)
+        defaults = {
+            name: p.default
+            for name, p in inspect.signature(type(self).__init__).parameters.items()
+            if p.default is not inspect.Parameter.empty and name not in state
+        }
+        super().__setstate__({**defaults, **state})
         self._rebuild_derived()
 
     def _rebuild_derived(self):

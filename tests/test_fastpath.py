@@ -20,7 +20,7 @@ def reference(monkeypatch):
     return use
 
 
-@pytest.mark.parametrize("n", [40, 300])  # compiled traversal; a batch of more than one block
+@pytest.mark.parametrize("n", [40, 300])  # compiled traversal; a large batch
 def test_tree_traversal_is_bit_identical(reference, n):
     X, Y, _, _ = toy_skeletons(n_frames=100, n_sequences=3, random_state=1)
     model = OffsetForestRegressor(n_estimators=12, random_state=0).fit(X, Y)

@@ -13,7 +13,7 @@ from pathlib import Path
 import joblib
 import numpy as np
 import pytest
-from sklearn.base import BaseEstimator, TransformerMixin
+from sklearn.base import BaseEstimator, TransformerMixin, clone
 from sklearn.ensemble import RandomForestRegressor
 from sklearn.exceptions import InconsistentVersionWarning
 from sklearn.model_selection import GroupKFold
@@ -129,6 +129,8 @@ def test_files_of_skpose_0_1_0_still_load():
         old = joblib.load(OLD_FILE)
     for name, fresh in models().items():
         np.testing.assert_array_equal(_out(old[name]), _out(fresh), err_msg=name)
+    # parameters added since (verbose) take their defaults: the old model clones and refits
+    assert clone(old["rfrct"]).get_params()["estimator__verbose"] == 0
 
 
 def test_a_missing_skops_is_named_with_the_extra(monkeypatch, tmp_path):
