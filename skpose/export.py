@@ -234,25 +234,27 @@ def _corrector(g, model, candidates):
     rows = _Rows(g, sk, model.n_features_in_)
     scale = _scale(g, rows.P, sk)
     lam = g.op("Unsqueeze", scale, g.ints([1]))
-    current, per = rows.flat, None
+    current, candidate_values = rows.flat, None
     for k, layer in enumerate(layers):
         refs = [] if k == 0 else [g.reshape(current, [-1, sk.n_joints, 3])]
         trees = _trees(layer.forest_)
         F = _features(g, rows, layer.normalizer_, refs, layer.forest_.n_features_in_)
-        per32 = _per_tree(g, F, trees, layer.leaf_table_.values)
-        # the mean of T float32 values in float32 is off by ~T ulp of the offsets (1e-7 of lambda)
-        f = g.op("Cast", g.reduce("ReduceMean", per32, 1), to=_DOUBLE)
+        per = g.op("Cast", _per_tree(g, F, trees, layer.leaf_table_.values), to=_DOUBLE)
+        # the mean in double, as predict: a float32 mean (off by ~1e-7 of lambda) would move
+        # the next layer's features H(CT) enough to send a frame down another branch
+        f = g.reduce("ReduceMean", per, 1)
         shrink = 1.0 if k == 0 else rate  # Eq. 11 with the cascade's shrinkage
         step = g.op("Mul", lam, f) if shrink == 1.0 else g.op("Mul", g.const(shrink), g.op("Mul", lam, f))
         if candidates and k == len(layers) - 1:
             # every tree's candidate on top of the earlier layers, as predict_candidates
-            spread = g.op("Mul", g.op("Unsqueeze", lam, g.ints([2])), g.op("Cast", per32, to=_DOUBLE))
-            per = g.op("Add", g.op("Unsqueeze", current, g.ints([1])), g.op("Mul", g.const(shrink), spread))
+            spread = g.op("Mul", g.op("Unsqueeze", lam, g.ints([2])), per)
+            candidate_values = g.op("Add", g.op("Unsqueeze", current, g.ints([1])),
+                                    g.op("Mul", g.const(shrink), spread))
         current = g.op("Add", current, step, hint="corrected")
     p = sk.n_position_columns
     outputs = {"corrected": (current, ["n", p])}
     if candidates:
-        outputs["candidates"] = (per, ["n", len(layers[-1].forest_.estimators_), p])
+        outputs["candidates"] = (candidate_values, ["n", len(layers[-1].forest_.estimators_), p])
         outputs["scale"] = (scale, ["n"])
     return outputs
 

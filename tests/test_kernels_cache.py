@@ -46,15 +46,13 @@ def test_no_cache_location_falls_back_to_numpy_with_a_warning():
     assert out.startswith("False") and "NUMBA_CACHE_DIR" in out
 
 
-def test_disable_numba_keeps_numba_unimported():
-    code = "import sys; from skpose import _fastpath; print(_fastpath.available(), 'numba' in sys.modules)"
-    assert _python(code, SKPOSE_DISABLE_NUMBA="1").strip() == "False False"
-
-
-def test_import_skpose_does_not_import_numba_or_the_generator():
+def test_import_is_light_and_disable_numba_keeps_numba_out():
     heavy = ("numba", "skpose.datasets", "skpose.baselines", "skpose.plotting", "scipy.signal", "matplotlib")
-    code = f"import sys, skpose; print(sorted(m for m in {heavy!r} if m in sys.modules))"
-    assert _python(code).strip() == "[]"
-    # ... and the lazy submodules are still attributes
-    code = "import skpose; print(skpose.datasets.__name__, skpose.baselines.__name__, 'datasets' in dir(skpose))"
-    assert _python(code).strip() == "skpose.datasets skpose.baselines True"
+    code = (
+        f"import sys, skpose; print(sorted(m for m in {heavy!r} if m in sys.modules))\n"
+        "from skpose import _fastpath; print(_fastpath.available(), 'numba' in sys.modules)\n"
+        # the lazy submodules are still attributes
+        "print(skpose.datasets.__name__, skpose.baselines.__name__, 'datasets' in dir(skpose))"
+    )
+    assert _python(code, SKPOSE_DISABLE_NUMBA="1").split("\n")[:3] == [
+        "[]", "False False", "skpose.datasets skpose.baselines True"]
