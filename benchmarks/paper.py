@@ -1,13 +1,22 @@
 """Reproduce the experiments of Shen et al. (CVPR 2012) on skpose's generated data.
 
-    python benchmarks/paper.py            # paper-sized data (about 20 minutes on 2 cores)
-    python benchmarks/paper.py --quick    # a quarter of the test data, lighter sweeps
+    python benchmarks/paper.py            # paper-sized data: 23.5 min on 2 cores (shared, see below)
+    python benchmarks/paper.py --quick    # a quarter of the test data, lighter sweeps: 9.2 min (shared)
 
 Writes ``DIR/paper.md`` (tables beside the paper's numbers), ``DIR/paper.json``
 and PNG figures (with matplotlib, ``pip install 'skpose[plot]'``) to ``--out``
 (default ``results/``), and prints the tables. Every figure of the paper's
 Sec. 4 is rebuilt: Fig. 6(a)-(b), 7, 8(a)-(c), 9, the throw action of
 Sec. 4.2.2 and Table 1 (run time on this machine).
+
+Run times were measured on the 2-core development machine while other jobs
+shared it (load average 4-10): the full run took 23.5 min of wall time and
+15.6 min of CPU time, the quick one 9.2 min of wall time and 2.7 min of CPU
+time. On a machine of its own a run needs less wall time, down to about its
+CPU time (less where the two jobs of a forest fit overlap). Progress goes to
+stderr: step k of 10, the time elapsed and an estimate of the time left (from
+each step's share of the runs above, kept in ``STEP_SHARE``), and the real time
+of every fit.
 
 The smoother's bandwidth h and weight alpha are chosen as in the paper: by
 grid search on a hold-out validation split of the training sequences (the
@@ -73,10 +82,10 @@ QUICK_GRID = {"bandwidth": [0.03, 0.3, 1.0], "alpha": [0.3, 0.5]}
 # docstring (results/paper.json keeps "step_s" of every run); they turn the
 # time spent so far into an estimate of the time left.
 STEP_SHARE = {
-    "quick": {"data": 0.01, "skeleton": 0.35, "skeleton sweeps": 0.05, "exemplar coverage": 0.04, "tags": 0.25,
-              "tag training size": 0.04, "tag sweeps": 0.08, "throw": 0.1, "runtime": 0.03, "figures": 0.05},
-    "full": {"data": 0.01, "skeleton": 0.35, "skeleton sweeps": 0.05, "exemplar coverage": 0.04, "tags": 0.25,
-             "tag training size": 0.04, "tag sweeps": 0.08, "throw": 0.1, "runtime": 0.03, "figures": 0.05},
+    "quick": {"data": 0.016, "skeleton": 0.593, "skeleton sweeps": 0.046, "exemplar coverage": 0.117, "tags": 0.077,
+              "tag training size": 0.019, "tag sweeps": 0.041, "throw": 0.017, "runtime": 0.054, "figures": 0.021},
+    "full": {"data": 0.005, "skeleton": 0.63, "skeleton sweeps": 0.135, "exemplar coverage": 0.118, "tags": 0.026,
+             "tag training size": 0.042, "tag sweeps": 0.022, "throw": 0.005, "runtime": 0.013, "figures": 0.004},
 }
 
 
