@@ -101,16 +101,28 @@ def check_tree_nodes(left, right, feature, n_features, what="tree"):
 
 
 def _rebuild_values(nodes, leaf_values):
-    """Node values from the leaves: internal nodes are weighted means of their children."""
+    """Node values from the leaves: internal nodes are weighted means of their children.
+
+    Level by level, deepest first, each level in one vectorised step (a Python
+    loop over nodes took half of a model's load time); every node gets the
+    same arithmetic, so the same bits, as one at a time.
+    """
     left, right = nodes["left_child"], nodes["right_child"]
+    n = left.shape[0]
     leaf = left == -1
-    values = np.zeros((left.shape[0],) + leaf_values.shape[1:])
+    values = np.zeros((n,) + leaf_values.shape[1:])
     values[leaf] = leaf_values
     w = nodes["weighted_n_node_samples"]
-    # children come after their parents: fill internal nodes backwards
-    for i in np.flatnonzero(~leaf)[::-1]:
-        a, b = left[i], right[i]
-        values[i] = (w[a] * values[a] + w[b] * values[b]) / (w[a] + w[b])
+    levels, frontier = [], np.array([0])
+    while frontier.size and len(levels) < n:  # at most n levels, even for a malformed tree
+        inner = frontier[left[frontier] != -1]
+        levels.append(inner)
+        frontier = np.concatenate([left[inner], right[inner]])
+    shape = (-1,) + (1,) * (values.ndim - 1)
+    for ids in reversed(levels):
+        a, b = left[ids], right[ids]
+        wa, wb = w[a].reshape(shape), w[b].reshape(shape)
+        values[ids] = (wa * values[a] + wb * values[b]) / (wa + wb)
     return values
 
 
