@@ -6,6 +6,7 @@ from numbers import Integral, Real
 
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
+from sklearn.exceptions import NotFittedError
 from sklearn.frozen import FrozenEstimator
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.metadata_routing import (
@@ -245,8 +246,10 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
     _derived_attributes = ("_source",)
 
     def _rebuild_derived(self):
-        if hasattr(self, "estimator_"):
+        try:
             self._source = candidate_source(self.estimator_)
+        except (AttributeError, NotFittedError):
+            pass  # unfitted, or a copy taken while fitting (scikit-learn's metadata routing makes one)
 
     def _candidates(self, X):
         values, scale = self._source(X)
