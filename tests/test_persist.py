@@ -1,7 +1,9 @@
 """Model files: skops round trips, untrusted types and corrupt trees refused, 0.1.0 files still load.
 
-Every public estimator's skops round trip is ``test_common.py::test_skeleton_api[*-skops_roundtrip]``;
-here are the nested models, what ``load`` refuses, and older files.
+The skops round trip of every estimator that takes skeleton rows is
+``test_common.py::test_skeleton_api[*-skops_roundtrip]``; here are the others
+(CascadeRegressor, TemporalSmoother, LogisticLinkRegressor) inside nested
+models, what ``load`` refuses, and older files.
 """
 
 import functools
