@@ -20,7 +20,8 @@ def show_versions(*, as_dict=False):
     -------
     info : dict or None
         ``skpose``, ``python``, ``platform``, ``numpy``, ``scipy``,
-        ``scikit-learn``, ``joblib``, ``numba`` (None when not installed) and
+        ``scikit-learn``, ``joblib``, and the optional ``numba``, ``skops``,
+        ``onnx`` and ``onnxruntime`` (None when not installed) and
         ``compiled_kernels`` (True when the numba kernels are used; set
         ``SKPOSE_DISABLE_NUMBA=1`` to turn them off).
 
@@ -45,7 +46,8 @@ def show_versions(*, as_dict=False):
         "skpose": __version__,
         "python": sys.version.split()[0],
         "platform": platform.platform(),
-        **{name: _version(name) for name in ("numpy", "scipy", "scikit-learn", "joblib", "numba")},
+        **{name: _version(name) for name in ("numpy", "scipy", "scikit-learn", "joblib", "numba", "skops", "onnx",
+                                               "onnxruntime")},
         "compiled_kernels": _fastpath.available(),
     }
     if as_dict:
