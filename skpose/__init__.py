@@ -40,11 +40,15 @@ The method, step by step (paper section and equations -> module):
   ``_density``
 * the cascade RFRC (Eq. 7-12) -> ``_cascade``
 * the temporal energy (Eq. 13-18) and its minimisers -> ``_energy`` (numpy
-  reference) and ``_fastpath`` (compiled twin); the model RFRT / RFRCT ->
+  reference) and ``_kernels`` (compiled twin, module-level so numba's cache
+  finds it; loaded lazily through ``_fastpath``); the model RFRT / RFRCT ->
   ``_temporal``; batch and streaming of every causal model -> ``_causal``
 * the paper's baselines: K-SYS -> ``_nearest``, LR -> ``_logistic``, the
   factories -> ``baselines``; classic filters (One Euro, Kinect SDK Holt) -> ``_filters``
 * metrics (Sec. 4.1.1, 4.2.1) -> ``metrics``; figures -> ``plotting``
+* model files others can load safely (skops) -> ``_persist``, with the state
+  kept out of files (``_state``) and the trees saved as checked arrays
+  (``_compact``); ONNX graphs for other runtimes -> ``export``
 * data: generator, simulator, paper splits, readers and writers -> ``datasets``
 * the command line (``skpose demo|fit|correct|info``, ``python -m skpose``) ->
   ``_cli`` (parser, commands, exit status), ``_correct`` (a recording corrected
@@ -53,7 +57,9 @@ The method, step by step (paper section and equations -> module):
 Support modules: row layout and input checks (``_validation``), missing joints
 (``_missing``), folds over sequences and out-of-fold predictions (``_folds``),
 argument rules (``_params``), shared docstring text (``_docs``),
-batch-independent reductions (``_reduce``), versions (``_info``).
+batch-independent reductions (``_reduce``), versions (``_info``), optional
+dependencies imported on use (``_optional``), the compiled kernels' loader
+(``_fastpath``).
 
 Where to change what:
 
@@ -64,7 +70,7 @@ Where to change what:
 * a new input rule (what estimators accept): ``_validation``, the
   "forgiving input" section, and its line on ``docs/data-format.rst``.
 * a new temporal energy term: the checklist in the docstring of ``_energy``
-  (the term and its majoriser there, its twin in ``_fastpath``, the state it
+  (the term and its majoriser there, its twin in ``_kernels``, the state it
   needs in ``_temporal``, tests).
 * a new reader: a module per source in ``datasets`` returning the Bunch layout
   of ``docs/data-format.rst`` (errors through ``datasets/_read_text.file_error``),
@@ -85,6 +91,7 @@ from ._leaves import LeafTable
 from ._nearest import NearestExemplarRegressor
 from ._normalizer import SkeletonNormalizer, bone_directions
 from ._offset import OffsetRegressor
+from ._persist import load, save, trusted_types
 from ._causal import CausalStream
 from ._model_file import load_model, save_model
 from ._temporal import TemporalSmoother
@@ -92,9 +99,26 @@ from ._scale import skeleton_scale
 from ._skeleton import KINECT20, Skeleton, get_skeleton, register_skeleton
 from ._trackers import AZURE32, KINECT25
 from ._validation import flatten_skeleton, unflatten_skeleton
-from . import baselines, datasets, metrics
+from . import metrics
 
 __version__ = "0.1.0"
+
+# Imported on first access (PEP 562): the generator needs scipy.signal and the
+# baselines more of scikit-learn, which ``import skpose`` should not pay for.
+_LAZY_SUBMODULES = ("baselines", "datasets", "export", "plotting")
+
+
+def __getattr__(name):
+    if name in _LAZY_SUBMODULES:
+        import importlib
+
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY_SUBMODULES))
+
 
 __all__ = [
     "AZURE32",
@@ -118,11 +142,14 @@ __all__ = [
     "datasets",
     "flatten_skeleton",
     "get_skeleton",
+    "load",
     "load_model",
     "metrics",
     "register_skeleton",
+    "save",
     "save_model",
     "show_versions",
     "skeleton_scale",
+    "trusted_types",
     "unflatten_skeleton",
 ]

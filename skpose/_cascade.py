@@ -12,13 +12,15 @@ from ._candidates import Candidates
 from ._folds import out_of_fold_predict, sequence_cv
 from ._forest import default_estimator
 from ._offset import _BaseOffsetRegressor
+from ._state import DerivedStateMixin
 from ._targets import SkeletonTargetTagsMixin
 from ._validation import check_fitted, check_groups, validate_skeleton_data
+from ._verbose import VERBOSE, timed
 
 __all__ = ["CascadeRegressor"]
 
 
-class CascadeRegressor(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
+class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
     """Cascaded offset regression, RFRC (Shen et al. 2012, Sec. 3.3.3).
 
     Layer 0 is Eq. 7-8: :math:`CT^{(1)} = ST + \\lambda(ST) f^{(0)}(H(ST))`. Layer
@@ -58,6 +60,9 @@ class CascadeRegressor(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         unless in a joblib context. The model does not depend on it. The
         layers themselves are fitted one after another; a forest layer's trees
         follow its own ``n_jobs``.
+    verbose : int, default=0
+        Print the time of each layer's fit and out-of-fold predictions (the
+        layers' own ``verbose`` is theirs to set).
 
     Attributes
     ----------
@@ -85,14 +90,16 @@ class CascadeRegressor(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         "cv": ["cv_object", None],
         "learning_rate": [Interval(Real, 0, 1, closed="right")],
         "n_jobs": [Integral, None],
+        "verbose": VERBOSE,
     }
 
-    def __init__(self, estimator=None, n_layers=2, *, cv=None, learning_rate=1.0, n_jobs=None):
+    def __init__(self, estimator=None, n_layers=2, *, cv=None, learning_rate=1.0, n_jobs=None, verbose=0):
         self.estimator = estimator
         self.n_layers = n_layers
         self.cv = cv
         self.learning_rate = learning_rate
         self.n_jobs = n_jobs
+        self.verbose = verbose
 
     def _base(self):
         base = default_estimator(self.estimator)
@@ -133,13 +140,17 @@ class CascadeRegressor(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         current = None
         for layer in range(self.n_layers):
             Xi = self._layer_input(X, current)
-            est = clone(base).fit(Xi, y)
+            step_name = f"(layer {layer + 1} of {self.n_layers})"
+            with timed("CascadeRegressor", f"{step_name} fit", self.verbose):
+                est = clone(base).fit(Xi, y)
             self.estimators_.append(est)
             if layer + 1 < self.n_layers:
-                if cv is None:
-                    step = est.predict(Xi)
-                else:
-                    step = out_of_fold_predict(base, Xi, y, groups, cv, n_jobs=self.n_jobs)
+                what = "in-sample predictions" if cv is None else "out-of-fold predictions"
+                with timed("CascadeRegressor", f"{step_name} {what}", self.verbose):
+                    if cv is None:
+                        step = est.predict(Xi)
+                    else:
+                        step = out_of_fold_predict(base, Xi, y, groups, cv, n_jobs=self.n_jobs)
                 current = self._shrink(current, step)
         return self
 

@@ -15,7 +15,8 @@ __all__ = ["LeafTable"]
 
 # Up to this many frames the compiled traversal (one call for all trees) wins;
 # beyond it scikit-learn's per-tree Cython apply does, its nodes being packed
-# structs. Both reach the same leaves and accumulate in the same order.
+# structs. Both reach the same leaves. The compiled mean wins at every size
+# (about 5x numpy's gather-and-add per tree); both add in the same order.
 _COMPILED_MAX_ROWS = 64
 
 
@@ -90,10 +91,11 @@ class LeafTable:
     def mean(self, features):
         """Forest prediction (the mean over trees) in float64, shape (n, n_outputs)."""
         rows = self.rows(features)
-        if rows.shape[0] <= _COMPILED_MAX_ROWS and _fastpath.available():
+        if _fastpath.available():
             return _fastpath.leaf_mean(self.values, rows)
         # Tree-by-tree accumulation: the same operations for one frame as for many,
-        # so a streamed frame gets bit-identical output to a batch.
+        # so a streamed frame gets bit-identical output to a batch (and to the
+        # compiled kernel, which adds in the same order).
         acc = np.zeros((rows.shape[0], self.n_outputs))
         for t in range(self.n_trees):
             acc += self.values[rows[:, t]]

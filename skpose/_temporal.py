@@ -6,6 +6,7 @@ from numbers import Integral, Real
 
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
+from sklearn.exceptions import NotFittedError
 from sklearn.frozen import FrozenEstimator
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.metadata_routing import (
@@ -23,12 +24,14 @@ from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smo
 from ._folds import out_of_fold_predict, sequence_cv
 from ._forest import default_estimator
 from ._scale import world_unit
+from ._state import DerivedStateMixin
 from ._validation import check_groups, conform_skeleton_input, sequence_indices, skeleton_of, skeleton_targets
+from ._verbose import VERBOSE, Progress, timed
 
 __all__ = ["TemporalSmoother"]
 
 
-class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
+class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, BaseEstimator):
     """Temporal consistency over the candidates' density (Shen et al. 2012, Sec. 3.3.4, 3.4).
 
     The wrapped estimator gives, for every frame i, candidates :math:`c_{i,t}`
@@ -97,6 +100,9 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         under ``joblib.parallel_config(backend="dask")`` on a Dask cluster
         (see :doc:`/guide/scaling`). ``None`` means 1 unless in a joblib
         context. The model does not depend on it; ``predict`` is sequential.
+    verbose : int, default=0
+        Print the time of each fit step and, for predictions of thousands of
+        frames, their progress with the time left (``stream()`` stays silent).
 
     Attributes
     ----------
@@ -140,11 +146,12 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         "max_iter": [Interval(Integral, 1, None, closed="left")],
         "bone_lengths": [StrOptions({"free", "sequence"})],
         "n_jobs": [Integral, None],
+        "verbose": VERBOSE,
     }
 
     def __init__(
         self, estimator=None, *, alpha=0.5, bandwidth="auto", bounds=None, mode="causal", tol=1e-6, max_iter=200,
-        bone_lengths="free", n_jobs=None,
+        bone_lengths="free", n_jobs=None, verbose=0,
     ):
         self.estimator = estimator
         self.alpha = alpha
@@ -155,6 +162,7 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         self.max_iter = max_iter
         self.bone_lengths = bone_lengths
         self.n_jobs = n_jobs
+        self.verbose = verbose
 
     def _base(self):
         return default_estimator(self.estimator)
@@ -208,13 +216,18 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
             params = dict(fit_params)
             if groups is not None and has_fit_parameter(self.estimator_, "groups"):
                 params["groups"] = groups
-        self.estimator_.fit(X, y, **params)
+        n_steps = 3 if self.bandwidth == "auto" else 2
+        base = self._base()
+        what = f"{type(base.estimator).__name__}, frozen" if isinstance(base, FrozenEstimator) else type(base).__name__
+        with timed("TemporalSmoother", f"(step 1 of {n_steps}) fit {what}", self.verbose):
+            self.estimator_.fit(X, y, **params)
         self._single_output = y.ndim == 1
         self.n_outputs_ = 1 if y.ndim == 1 else y.shape[1]
-        self._keeper = length_keeper(self.bone_lengths, self.n_outputs_, self._score_skeleton() or "kinect20")
-        self._source = candidate_source(self.estimator_)
+        with timed("TemporalSmoother", f"(step 2 of {n_steps}) candidate tables", self.verbose):
+            self._rebuild_derived()
         if self.bandwidth == "auto":
-            self.bandwidth_ = self._auto_bandwidth(X, y, groups, params)
+            with timed("TemporalSmoother", "(step 3 of 3) bandwidth='auto' (out-of-fold fits)", self.verbose):
+                self.bandwidth_ = self._auto_bandwidth(X, y, groups, params)
         else:
             self.bandwidth_ = float(self.bandwidth)
         return self
@@ -269,6 +282,15 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
         return float(np.mean(np.sum((np.asarray(pred).reshape(Y.shape) - Y) ** 2, axis=1)))
 
     # -------------------------------------------------------------- helpers
+    _derived_attributes = ("_source", "_keeper")
+
+    def _rebuild_derived(self):
+        try:
+            self._source = candidate_source(self.estimator_)
+        except (AttributeError, NotFittedError):
+            return  # unfitted, or a copy taken while fitting (scikit-learn's metadata routing makes one)
+        self._keeper = length_keeper(self.bone_lengths, self.n_outputs_, self._score_skeleton() or "kinect20")
+
     def _candidates(self, X):
         values, scale = self._source(X)
         values = np.ascontiguousarray(values, dtype=np.float64)
@@ -307,9 +329,14 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
 
     def _run(self, inputs, groups):
         seqs = sequence_indices(groups)
-        out = run_causal(self, inputs, seqs, self.n_outputs_)
-        if self.mode == "offline":
+        n = inputs[0].shape[0]
+        offline = self.mode == "offline"
+        what = "predict, causal pass" if offline else "predict"
+        out = run_causal(self, inputs, seqs, self.n_outputs_, Progress("TemporalSmoother", what, n, self.verbose))
+        if offline:
             C, inv_s2 = inputs
+            progress = Progress("TemporalSmoother", "predict, offline pass", n, self.verbose)
+            done = 0
             for rows in seqs:
                 out[rows] = smooth_offline(
                     C[rows], inv_s2[rows], float(self.alpha), out[rows], self._bounds(),
@@ -317,6 +344,8 @@ class TemporalSmoother(SequenceModelMixin, RegressorMixin, BaseEstimator):
                 )
                 if self._keeper is not None:
                     out[rows] = self._keeper.project_sequence(out[rows])
+                done += len(rows)
+                progress.update(done)
         return out
 
     def sequence_energy(self, X, y, groups=None):

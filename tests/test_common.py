@@ -13,7 +13,9 @@ from __future__ import annotations
 
 import inspect
 import io
+import os
 import pickle
+import tempfile
 import warnings
 from typing import NamedTuple
 
@@ -306,6 +308,16 @@ def _twin_pickle_roundtrip(est, d):
     joblib.dump(est, buf)
     buf.seek(0)
     _assert_same(_out(joblib.load(buf), d), ref)
+
+
+def _twin_skops_roundtrip(est, d):
+    # skpose.save/load trust every public estimator: the same outputs, bit for bit
+    pytest.importorskip("skops")
+    _fit(est, d)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = os.path.join(tmp, "model.skops")
+        skpose.save(est, path)
+        _assert_same(_out(skpose.load(path), d), _out(est, d))
 
 
 def _twin_clone(est, d):
