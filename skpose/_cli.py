@@ -81,7 +81,10 @@ def build_parser():
     )  # fmt: skip
     fit.add_argument("data", nargs="?", metavar="DATA.npz", help="training data (.npz)")
     fit.add_argument("--generated", type=_positive_int, metavar="N", help="fit on N generated golf swings instead")
-    fit.add_argument("--model", required=True, metavar="OUT.joblib", help="model file to write")
+    fit.add_argument(
+        "--model", required=True, metavar="OUT.joblib",
+        help="model file to write (a name ending in .skops writes a file others can load safely)",
+    )
     fit.add_argument("--estimator", choices=sorted(ESTIMATORS), default="rfrt", help="the corrector (default: %(default)s)")
     fit.add_argument("--tags", action="store_true", help="also fit a tagger on the data's tags")
     fit.add_argument("--n-estimators", type=_positive_int, default=50, metavar="T", help="trees a forest (default: %(default)s)")

@@ -1,7 +1,9 @@
-"""Model files: a fitted corrector, an optional tagger and what they were trained on, in one joblib file.
+"""Model files: a fitted corrector, an optional tagger and what they were trained on, in one file.
 
-The layout (``docs/guide/command-line.rst``) is a plain dict, so
-``joblib.load(path)`` reads it without skpose's help::
+The layout (``docs/guide/command-line.rst``) is a plain dict, written with
+joblib, or with skops when the file name ends in ``.skops`` (a file others can
+open safely: :func:`skpose.load` builds only trusted types). A joblib model
+file is read by ``joblib.load(path)`` without skpose's help::
 
     {"format": "skpose-model", "format_version": 1, "skpose_version": "0.1.0",
      "kind": "rfrt",                 # skpose fit's --estimator, or "" for a model built in Python
@@ -33,6 +35,10 @@ MODEL_FORMAT_VERSION = 1
 _FORMAT = "skpose-model"
 
 
+def _is_skops(path):
+    return os.fspath(path).lower().endswith(".skops")
+
+
 def _checked_estimator(estimator, role):
     if not (hasattr(estimator, "fit") and hasattr(estimator, "predict")):
         raise TypeError(f"{role} must be a fitted estimator with predict, got {type(estimator).__name__}.")
@@ -56,6 +62,9 @@ def save_model(path, corrector, tagger=None, *, n_frames=None, n_sequences=None,
     Parameters
     ----------
     path : str or path-like
+        A name ending in ``.skops`` writes a skops file (needs the ``skops``
+        extra), which others can load without running code from it; any
+        other name writes a joblib file (a pickle: load only your own).
     corrector : fitted skpose estimator
         Corrects skeleton rows (``predict(X) -> (n, 3 J)``), e.g. an
         :class:`OffsetForestRegressor` or a :class:`TemporalSmoother`.
@@ -109,19 +118,27 @@ def save_model(path, corrector, tagger=None, *, n_frames=None, n_sequences=None,
             "source": source,
         },
     }
-    joblib.dump(document, path)
+    if _is_skops(path):
+        from ._persist import save
+
+        save(document, path)
+    else:
+        joblib.dump(document, path)
 
 
-@validate_args({"path": PATH})
-def load_model(path):
-    """Load a model file written by :func:`save_model` (or a joblib file of one fitted skpose model).
+@validate_args({"path": PATH, "trusted": [list, tuple, None]})
+def load_model(path, trusted=None):
+    """Load a model file written by :func:`save_model` (or a file of one fitted skpose model).
 
     joblib files run code when loaded (they are pickles): load only files
-    you trust.
+    you trust. A ``.skops`` file is read by :func:`skpose.load`, which builds
+    skpose's and scikit-learn's types only.
 
     Parameters
     ----------
     path : str or path-like
+    trusted : list of str or type, default=None
+        For a ``.skops`` file: further types to trust (see :func:`skpose.load`).
 
     Returns
     -------
@@ -138,12 +155,17 @@ def load_model(path):
         newer format.
     """
     name = os.fspath(path)
-    try:
-        document = joblib.load(path)
-    except FileNotFoundError:
-        raise
-    except Exception as exc:  # joblib/pickle raise many types for a file that is not theirs
-        raise ValueError(f"{name}: not a joblib model file ({type(exc).__name__}: {exc}).") from None
+    if _is_skops(path):
+        from ._persist import load
+
+        document = load(path, trusted=trusted)
+    else:
+        try:
+            document = joblib.load(path)
+        except FileNotFoundError:
+            raise
+        except Exception as exc:  # joblib/pickle raise many types for a file that is not theirs
+            raise ValueError(f"{name}: not a joblib model file ({type(exc).__name__}: {exc}).") from None
     if not isinstance(document, dict):
         try:
             _checked_estimator(document, "the object in the file")

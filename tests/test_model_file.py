@@ -105,3 +105,14 @@ def test_model_file_errors(tmp_path):
     (tmp_path / "text.joblib").write_text("hello")
     with pytest.raises(ValueError, match=r"text.joblib: not a joblib model file"):
         load_model(tmp_path / "text.joblib")
+
+
+def test_model_file_as_skops(tmp_path):
+    """A .skops model file holds the same dict and loads without running code (skpose.load's trust rules)."""
+    pytest.importorskip("skops")
+    rfr = OffsetForestRegressor(n_estimators=3, random_state=0).fit(X, Y)
+    path = tmp_path / "model.skops"
+    save_model(path, rfr, n_frames=len(X), n_sequences=3, source="toy", kind="rfr")
+    model = load_model(path)
+    np.testing.assert_array_equal(model.corrector.predict(X), rfr.predict(X))
+    assert (model.kind, model.training["n_frames"], model.skeleton.name) == ("rfr", len(X), "kinect20")
