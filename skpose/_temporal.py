@@ -285,10 +285,14 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
     _derived_attributes = ("_source", "_keeper")
 
     def _rebuild_derived(self):
+        # unfitted, or a copy taken while fitting (scikit-learn's metadata routing
+        # deep-copies the estimator before n_outputs_ exists): nothing to rebuild yet
+        if not hasattr(self, "n_outputs_"):
+            return
         try:
             self._source = candidate_source(self.estimator_)
         except (AttributeError, NotFittedError):
-            return  # unfitted, or a copy taken while fitting (scikit-learn's metadata routing makes one)
+            return
         self._keeper = length_keeper(self.bone_lengths, self.n_outputs_, self._score_skeleton() or "kinect20")
 
     def _candidates(self, X):
