@@ -2,12 +2,23 @@
 
 All skeleton metrics take ``(n_frames, 3 J)`` rows (extra confidence columns
 of a ``4 J`` row are ignored) or ``(n_frames, J, 3)`` arrays, in metres.
+
+The motion metrics (:func:`acceleration_error`, :func:`jitter`,
+:func:`lag_frames`) take skeletons or tags (``(n_frames,)``) and a ``groups``
+array: finite differences are taken within each sequence, never across the
+boundary between two sequences. Their scorers (``*_scorer``) pass ``groups``
+to ``predict`` as well, when it is routed (``sklearn.set_config(
+enable_metadata_routing=True)``).
 """
 
 from __future__ import annotations
 
+from numbers import Integral
+
 import numpy as np
 from sklearn.metrics import make_scorer
+from sklearn.utils._param_validation import Interval
+from sklearn.utils.metadata_routing import MetadataRequest
 
 from ._docs import fill_doc
 from ._params import SKELETON, validate_args
@@ -21,9 +32,15 @@ __all__ = [
     "mean_per_joint_position_error",
     "tag_rms_error",
     "bone_length_cv",
+    "acceleration_error",
+    "jitter",
+    "lag_frames",
     "msje_scorer",
     "mpjpe_scorer",
     "tag_rms_scorer",
+    "acceleration_error_scorer",
+    "jitter_scorer",
+    "lag_scorer",
 ]
 
 _PAIR_RULES = {"y_true": ["array-like"], "y_pred": ["array-like"], "skeleton": SKELETON}
@@ -213,6 +230,224 @@ def bone_length_cv(X, groups=None, *, skeleton="kinect20", average=True):
     return float(table.mean()) if average else table
 
 
+def _motion(values, skeleton, name):
+    """Skeleton rows/arrays as (n, J, 3) positions, tags (n,) or (n, 1) as (n, 1, 1)."""
+    arr = np.asarray(values, dtype=np.float64)
+    if arr.ndim == 1 or (arr.ndim == 2 and arr.shape[1] == 1):
+        arr = arr.reshape(-1, 1, 1)
+    else:
+        arr = check_positions(arr, skeleton, name=name)
+    if arr.shape[0] == 0:
+        raise ValueError(f"Found empty {name}: at least one frame is needed.")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must not contain NaN or infinite values.")
+    return arr
+
+
+def _motion_pair(y_true, y_pred, skeleton):
+    a, b = _motion(y_true, skeleton, "y_true"), _motion(y_pred, skeleton, "y_pred")
+    if a.shape != b.shape:
+        raise ValueError(f"y_true has shape {a.shape} but y_pred has {b.shape} (frames, joints, axes).")
+    return a, b
+
+
+def _sequences(groups, n, order, what):
+    """Rows of each sequence long enough for differences of ``order``; raises if there is none."""
+    seqs = [rows for rows in sequence_indices(check_groups(groups, n)) if rows.size > order]
+    if not seqs:
+        raise ValueError(f"{what} needs a sequence of at least {order + 1} frames; the longest is shorter.")
+    return seqs
+
+
+def _difference_norms(arr, seqs, order):
+    """``||Δ^order a||`` of every joint, within each sequence, pooled: (frames, J)."""
+    return np.concatenate([np.linalg.norm(np.diff(arr[rows], n=order, axis=0), axis=-1) for rows in seqs])
+
+
+_MOTION_RULES = {"groups": ["array-like", None], "skeleton": SKELETON}
+
+
+@fill_doc
+@validate_args({**_PAIR_RULES, **_MOTION_RULES})
+def acceleration_error(y_true, y_pred, *, groups=None, skeleton="kinect20"):
+    """Mean acceleration error: :math:`\\|\\Delta^2 \\hat y - \\Delta^2 y\\|` per joint and frame.
+
+    The usual smoothness error of pose estimation papers, in units per
+    frame squared (metres for skeletons): second differences of the output
+    against those of the ground truth, within each sequence.
+
+    Parameters
+    ----------
+    y_true, y_pred : array-like of shape (n_frames,), (n_frames, 3 J) or (n_frames, J, 3)
+        Tags or skeletons.
+    groups : array-like of shape (n_frames,), default=None
+        Sequence id of each row (rows of a sequence in time order); ``None``
+        means one sequence. Sequences of fewer than 3 frames are skipped.
+    %(skeleton)s
+
+    Returns
+    -------
+    error : float
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skpose.metrics import acceleration_error
+    >>> t = np.arange(10.0)
+    >>> acceleration_error(t**2, 0.5 * t**2)  # second differences 2 and 1
+    1.0
+    """
+    a, b = _motion_pair(y_true, y_pred, skeleton)
+    seqs = _sequences(groups, a.shape[0], 2, "acceleration_error")
+    return float(np.mean(_difference_norms(b - a, seqs, 2)))
+
+
+@fill_doc
+@validate_args({"y_pred": ["array-like"], **_MOTION_RULES})
+def jitter(y_pred, *, groups=None, skeleton="kinect20"):
+    """Mean jerk of the output, :math:`\\|\\Delta^3 \\hat y\\|` per joint and frame.
+
+    Needs no ground truth: it measures how much an output shakes (its third
+    differences, within each sequence; units per frame cubed).
+
+    Parameters
+    ----------
+    y_pred : array-like of shape (n_frames,), (n_frames, 3 J) or (n_frames, J, 3)
+    groups : array-like of shape (n_frames,), default=None
+        Sequence id of each row; sequences of fewer than 4 frames are skipped.
+    %(skeleton)s
+
+    Returns
+    -------
+    jitter : float
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skpose.metrics import jitter
+    >>> t = np.arange(10.0)
+    >>> jitter(t**3)  # third differences of t^3 are 6
+    6.0
+    """
+    b = _motion(y_pred, skeleton, "y_pred")
+    seqs = _sequences(groups, b.shape[0], 3, "jitter")
+    return float(np.mean(_difference_norms(b, seqs, 3)))
+
+
+@fill_doc
+@validate_args(
+    {**_PAIR_RULES, **_MOTION_RULES, "max_lag": [Interval(Integral, 1, None, closed="left")]}
+)
+def lag_frames(y_true, y_pred, *, groups=None, skeleton="kinect20", max_lag=10):
+    """Time shift, in frames, that best aligns the output's motion with the ground truth's.
+
+    For every whole shift :math:`s` in ``[-max_lag, max_lag]`` the velocities
+    are compared, :math:`E(s) = \\operatorname{mean}_t \\|\\Delta \\hat y_t -
+    \\Delta y_{t-s}\\|^2` over the frames where both exist (within each
+    sequence, all joints); the best shift is refined to a fraction of a frame
+    by the vertex of the parabola through it and its two neighbours.
+    Velocities make the measure blind to a constant offset. Positive: the
+    output trails the ground truth (``y_pred[t] ~ y_true[t - lag]``).
+
+    Parameters
+    ----------
+    y_true, y_pred : array-like of shape (n_frames,), (n_frames, 3 J) or (n_frames, J, 3)
+        Tags or skeletons.
+    groups : array-like of shape (n_frames,), default=None
+        Sequence id of each row; ``None`` means one sequence.
+    %(skeleton)s
+    max_lag : int, default=10
+        Largest shift searched, either way; a result of ``±max_lag`` means the
+        search hit its edge.
+
+    Returns
+    -------
+    lag : float
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skpose.metrics import lag_frames
+    >>> t = np.arange(200.0)
+    >>> round(lag_frames(np.sin(t / 8), np.sin((t - 2.5) / 8)), 3)
+    2.5
+    """
+    a, b = _motion_pair(y_true, y_pred, skeleton)
+    seqs = _sequences(groups, a.shape[0], 2, "lag_frames")
+    va = [np.diff(a[rows], axis=0) for rows in seqs]
+    vb = [np.diff(b[rows], axis=0) for rows in seqs]
+    if not any(np.any(v != 0) for v in va):
+        raise ValueError("lag_frames: y_true does not move, so no time shift aligns anything.")
+    shifts = np.arange(-max_lag, max_lag + 1)
+    total = np.zeros(shifts.size)
+    count = np.zeros(shifts.size)
+    for u, v in zip(va, vb):
+        m = u.shape[0]
+        for k, s in enumerate(shifts):
+            if abs(s) >= m:
+                continue
+            d = v[s:] - u[: m - s] if s >= 0 else v[: m + s] - u[-s:]
+            total[k] += np.sum(d * d)
+            count[k] += d.shape[0]
+    E = np.divide(total, count, out=np.full(shifts.size, np.inf), where=count > 0)
+    k = int(np.argmin(E))
+    lag = float(shifts[k])
+    if 0 < k < shifts.size - 1 and np.isfinite(E[k - 1]) and np.isfinite(E[k + 1]):
+        curve = E[k - 1] - 2.0 * E[k] + E[k + 1]
+        if curve > 0:
+            lag += 0.5 * (E[k - 1] - E[k + 1]) / curve
+    return float(lag)
+
+
+class _SequenceScorer:
+    """A scorer that keeps sequences apart: ``groups`` goes to ``predict`` and to the metric.
+
+    ``groups`` is requested for metadata routing, so inside ``GridSearchCV``
+    (with routing on) each test sequence is predicted and scored on its own.
+    """
+
+    def __init__(self, metric, sign, needs_truth=True, transform=None):
+        self._metric = metric
+        self._sign = sign
+        self._needs_truth = needs_truth
+        self._transform = transform
+
+    def __call__(self, estimator, X, y_true, groups=None):
+        params = {} if groups is None else {"groups": groups}
+        y_pred = estimator.predict(X, **params)
+        skeleton = _estimator_skeleton(estimator)
+        args = (y_true, y_pred) if self._needs_truth else (y_pred,)
+        value = self._metric(*args, groups=groups, skeleton=skeleton)
+        if self._transform is not None:
+            value = self._transform(value)
+        return self._sign * value
+
+    def get_metadata_routing(self):
+        """The scorer's metadata request: ``groups`` for ``score``.
+
+        Returns
+        -------
+        request : MetadataRequest
+        """
+        request = MetadataRequest(owner=repr(self))
+        request.score.add_request(param="groups", alias=True)
+        return request
+
+    def __repr__(self):
+        return f"make_sequence_scorer({self._metric.__name__}, sign={self._sign})"
+
+
+def _estimator_skeleton(estimator):
+    """The skeleton a fitted model scores with (sequence models say it), else Kinect's 20 joints."""
+    found = estimator._score_skeleton() if hasattr(estimator, "_score_skeleton") else None
+    if found is None:
+        found = getattr(estimator, "skeleton_", None)
+    return "kinect20" if found is None else found
+
+
 msje_scorer = make_scorer(mean_sum_joint_error, greater_is_better=False)
 mpjpe_scorer = make_scorer(mean_per_joint_position_error, greater_is_better=False)
 tag_rms_scorer = make_scorer(tag_rms_error, greater_is_better=False)
+acceleration_error_scorer = _SequenceScorer(acceleration_error, -1)
+jitter_scorer = _SequenceScorer(jitter, -1, needs_truth=False)
+lag_scorer = _SequenceScorer(lag_frames, -1, transform=abs)
