@@ -92,7 +92,7 @@ from ._nearest import NearestExemplarRegressor
 from ._normalizer import SkeletonNormalizer, bone_directions
 from ._offset import OffsetRegressor
 from ._persist import load, save, trusted_types
-from ._causal import CausalStream
+from ._causal import CausalStream, SequenceRoutingWarning
 from ._model_file import load_model, save_model
 from ._temporal import TemporalSmoother
 from ._scale import skeleton_scale
@@ -133,6 +133,7 @@ __all__ = [
     "OffsetForestRegressor",
     "OneEuroFilter",
     "OffsetRegressor",
+    "SequenceRoutingWarning",
     "TemporalSmoother",
     "Skeleton",
     "SkeletonNormalizer",

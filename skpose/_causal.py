@@ -15,7 +15,11 @@ reproduces ``predict`` exactly.
 
 from __future__ import annotations
 
+import sys
+import warnings
+
 import numpy as np
+from sklearn.utils.metadata_routing import _routing_enabled
 from sklearn.utils.validation import validate_data
 
 from ._skeleton import get_skeleton
@@ -29,7 +33,56 @@ from ._validation import (
 )
 from .metrics import mean_sum_joint_error, tag_rms_error
 
-__all__ = ["run_causal", "CausalStream", "SequenceModelMixin", "negated_error"]
+__all__ = [
+    "run_causal", "CausalStream", "SequenceModelMixin", "negated_error", "SequenceRoutingWarning",
+    "warn_if_unrouted",
+]
+
+
+class SequenceRoutingWarning(UserWarning):
+    """A sequence model was fitted or scored inside a search without ``groups``.
+
+    Without metadata routing, ``GridSearchCV``, ``cross_validate`` and the like
+    keep ``groups`` for their splitter and never pass it to the model, which
+    then takes every training or test fold for one long sequence: the temporal
+    term links the last frame of one sequence to the first of the next. The fix
+    is ``sklearn.set_config(enable_metadata_routing=True)``; the warning is given
+    once per process.
+    """
+
+
+_ROUTING_WARNED = False
+
+
+def _inside_model_selection():
+    """Whether a caller up the stack is scikit-learn's model selection (a search or cross-validation).
+
+    Frames are walked by module name, so the check also holds in joblib workers,
+    where ``_fit_and_score`` of ``sklearn.model_selection._validation`` is on the stack.
+    """
+    frame = sys._getframe(2)
+    while frame is not None:
+        if frame.f_globals.get("__name__", "").startswith("sklearn.model_selection"):
+            return True
+        frame = frame.f_back
+    return False
+
+
+def warn_if_unrouted(model, groups, what):
+    """Warn once when ``model`` is fitted or used without ``groups`` in a search, routing off."""
+    global _ROUTING_WARNED
+    if _ROUTING_WARNED or groups is not None or _routing_enabled() or not _inside_model_selection():
+        return
+    _ROUTING_WARNED = True
+    warnings.warn(
+        f"{type(model).__name__}.{what} was called without groups inside a scikit-learn search or "
+        "cross-validation while metadata routing is off: each fold is treated as one long sequence, "
+        "joining the last frame of a sequence to the first of the next. Call "
+        "sklearn.set_config(enable_metadata_routing=True) so that groups reaches the model "
+        "(ignore this if the data are a single sequence).",
+        SequenceRoutingWarning,
+        stacklevel=3,
+    )
 
 
 def _take(inputs, rows):
@@ -171,6 +224,7 @@ class SequenceModelMixin:
         g = check_groups(groups, X.shape[0])
         if X.shape[0] == 0:
             raise ValueError("Found array with 0 sample(s); predict needs at least one frame.")
+        warn_if_unrouted(self, groups, "predict")
         out = self._run(self._prepare(X), g)
         return out[:, 0] if self._single_output else out
 

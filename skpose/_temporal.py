@@ -19,7 +19,7 @@ from sklearn.utils.validation import has_fit_parameter, validate_data
 
 from ._bones import length_keeper
 from ._candidates import candidate_source
-from ._causal import SequenceModelMixin, run_causal
+from ._causal import SequenceModelMixin, run_causal, warn_if_unrouted
 from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smooth_offline
 from ._folds import out_of_fold_predict, sequence_cv
 from ._forest import default_estimator
@@ -204,6 +204,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
             self, X, y, multi_output=True, y_numeric=True, dtype=np.float64, ensure_all_finite="allow-nan"
         )
         check_groups(groups, X.shape[0])
+        warn_if_unrouted(self, groups, "fit")
         if bounds is not None:
             self._check_tags(y)
             if np.any((y < bounds[0]) | (y > bounds[1])):

@@ -177,3 +177,36 @@ def test_frozen_estimator_tuning_does_not_refit(routing):
     ).fit(X, Y, groups=G)
     assert search.best_params_["bandwidth"] in (0.02, 0.5)
     assert np.array_equal(forest.leaf_table_.values, before)
+
+
+def test_search_without_routing_warns_once(monkeypatch):
+    import warnings
+
+    from skpose import SequenceRoutingWarning
+    from skpose import _causal
+
+    monkeypatch.setattr(_causal, "_ROUTING_WARNED", False)
+    model = TemporalSmoother(KNeighborsRegressor(3), bounds=(0.0, 1.0), bandwidth=0.1)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        GridSearchCV(model, {"alpha": [0.3, 0.7]}, cv=GroupKFold(3)).fit(X, TAGS, groups=G)
+    routing = [w for w in caught if issubclass(w.category, SequenceRoutingWarning)]
+    assert len(routing) == 1
+    assert "enable_metadata_routing=True" in str(routing[0].message)
+
+
+def test_no_routing_warning_outside_a_search_or_with_routing(monkeypatch):
+    import warnings
+
+    from skpose import SequenceRoutingWarning
+    from skpose import _causal
+
+    monkeypatch.setattr(_causal, "_ROUTING_WARNED", False)
+    model = TemporalSmoother(KNeighborsRegressor(3), bounds=(0.0, 1.0), bandwidth=0.1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SequenceRoutingWarning)
+        model.fit(X[:30], TAGS[:30]).predict(X[:30])  # a plain fit of one sequence
+        model.score(X[:30], TAGS[:30])
+        with sklearn.config_context(enable_metadata_routing=True):
+            GridSearchCV(model, {"alpha": [0.3, 0.7]}, cv=GroupKFold(3)).fit(X, TAGS, groups=G)
+    assert not _causal._ROUTING_WARNED
