@@ -15,7 +15,7 @@ from sklearn.base import clone
 from sklearn.model_selection import GroupKFold, KFold, check_cv
 from sklearn.utils.parallel import Parallel, delayed
 
-__all__ = ["sequence_cv", "out_of_fold_predict"]
+__all__ = ["sequence_cv", "out_of_fold_predict", "out_of_fold_apply"]
 
 
 def sequence_cv(cv, groups):
@@ -32,13 +32,47 @@ def sequence_cv(cv, groups):
     return check_cv(cv)
 
 
-def _fit_predict(estimator, X, y, train, test, params):
+def _predict_rows(model, X):
+    return np.asarray(model.predict(X), dtype=np.float64).reshape(X.shape[0], -1)
+
+
+def _fit_apply(estimator, X, y, train, test, params, apply):
     # One fold, a joblib task. It takes the whole X and y with index arrays, not
     # X[train] copies: joblib's Dask backend sends an argument once per Parallel
     # call (or never, when the caller scattered it) only if every task gets the
     # very same object.
     model = estimator.fit(X[train], y[train], **params)
-    return np.asarray(model.predict(X[test]), dtype=np.float64).reshape(len(test), -1)
+    return apply(model, X[test])
+
+
+def out_of_fold_apply(estimator, X, y, groups, cv, fit_params=None, n_jobs=None, apply=_predict_rows):
+    """``apply(model, X_test)`` of clones of ``estimator``, each on the rows its fit did not see.
+
+    ``apply`` returns an array, or a tuple of arrays, with one row per test
+    row; the result has the same structure, rows in input order. See
+    :func:`out_of_fold_predict` for folds, parameters and parallelism.
+    """
+    fit_params = fit_params or {}
+    n = X.shape[0]
+    splits = list(cv.split(X, y, groups))
+
+    def rows(train):
+        return {k: (np.asarray(v)[train] if np.ndim(v) and len(v) == n else v) for k, v in fit_params.items()}
+
+    parts = Parallel(n_jobs=n_jobs)(
+        delayed(_fit_apply)(clone(estimator), X, y, train, test, rows(train), apply) for train, test in splits
+    )
+    single = not isinstance(parts[0], tuple)
+    parts = [(p,) if single else p for p in parts]
+    covered = np.zeros(n, dtype=bool)
+    out = tuple(np.empty((n,) + np.shape(a)[1:]) for a in parts[0])
+    for (_, test), part in zip(splits, parts):
+        covered[test] = True
+        for full, a in zip(out, part):
+            full[test] = a
+    if not covered.all():
+        raise ValueError("cv must be a partition: every row needs an out-of-fold prediction.")
+    return out[0] if single else out
 
 
 def out_of_fold_predict(estimator, X, y, groups, cv, fit_params=None, n_jobs=None):
@@ -55,19 +89,4 @@ def out_of_fold_predict(estimator, X, y, groups, cv, fit_params=None, n_jobs=Non
     -------
     pred : ndarray of shape (n_samples, n_outputs)
     """
-    fit_params = fit_params or {}
-    n = X.shape[0]
-    splits = list(cv.split(X, y, groups))
-
-    def rows(train):
-        return {k: (np.asarray(v)[train] if np.ndim(v) and len(v) == n else v) for k, v in fit_params.items()}
-
-    preds = Parallel(n_jobs=n_jobs)(
-        delayed(_fit_predict)(clone(estimator), X, y, train, test, rows(train)) for train, test in splits
-    )
-    out = np.full((n, int(np.prod(y.shape[1:], dtype=int))), np.nan)
-    for (_, test), pred in zip(splits, preds):
-        out[test] = pred
-    if np.isnan(out).any():
-        raise ValueError("cv must be a partition: every row needs an out-of-fold prediction.")
-    return out
+    return out_of_fold_apply(estimator, X, y, groups, cv, fit_params, n_jobs)

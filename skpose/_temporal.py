@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from numbers import Integral, Real
 
 import numpy as np
@@ -19,9 +20,9 @@ from sklearn.utils.validation import has_fit_parameter, validate_data
 
 from ._bones import length_keeper
 from ._candidates import candidate_source
-from ._causal import SequenceModelMixin, run_causal, warn_if_unrouted
+from ._causal import SequenceModelMixin, negated_error, run_causal, warn_if_unrouted
 from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smooth_offline
-from ._folds import out_of_fold_predict, sequence_cv
+from ._folds import out_of_fold_apply, sequence_cv
 from ._forest import default_estimator
 from ._scale import world_unit
 from ._state import DerivedStateMixin
@@ -29,6 +30,17 @@ from ._validation import check_groups, conform_skeleton_input, sequence_indices,
 from ._verbose import VERBOSE, Progress, timed
 
 __all__ = ["TemporalSmoother"]
+
+# A bandwidth (in normalised target units) so broad that the density's mode is
+# the candidates' mean: with alpha_ = 1 the smoother is then its per-frame model.
+PER_FRAME_BANDWIDTH = 1e3
+
+
+def _fold_candidates(model, X):
+    # a module-level function, so that joblib can send it to workers
+    values, scale = candidate_source(model)(X)
+    values = np.asarray(values, dtype=np.float64)
+    return (values[:, :, None] if values.ndim == 2 else values), np.asarray(scale, dtype=np.float64)
 
 
 class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, BaseEstimator):
@@ -42,17 +54,22 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
     .. math::
 
         y_i = \\arg\\min_y\\; \\alpha \\bigl(-\\log P_i(y)\\bigr)
-              + (1 - \\alpha) \\|y - y_{i-1}\\|^2,
+              + (1 - \\alpha) \\|y - p_i\\|^2,
 
-    with the kernel bandwidth :math:`\\sigma_i = \\lambda(ST_i)\\, h` in world
-    units for skeleton estimators (so that :math:`h` is the paper's
-    :math:`h_D`) and :math:`\\sigma_i = h` otherwise (tags, :math:`h_\\Upsilon`).
+    where the paper's prior (``prior="paper"``, Eq. 14 and 18) is the previous
+    output, :math:`p_i = y_{i-1}`: a zero-velocity prior, which trades jitter
+    for lag when the motion is fast. ``prior="velocity"`` pulls instead toward
+    a damped constant-velocity prediction from the two previous outputs,
+    :math:`p_i = y_{i-1} + d\\,(y_{i-1} - y_{i-2})` (:math:`d` is ``damping``;
+    clipped to ``bounds``), still causal. The kernel bandwidth is
+    :math:`\\sigma_i = \\lambda(ST_i)\\, h` in world units for skeleton estimators
+    (so that :math:`h` is the paper's :math:`h_D`) and :math:`\\sigma_i = h` otherwise (tags, :math:`h_\\Upsilon`).
     The energy is a non-convex mixture: it is minimised by majorise-minimise
     iterations from one start when a convexity certificate holds and from every
     candidate otherwise, and by an exact dense search for one-dimensional
     outputs (see :mod:`skpose._energy`).
 
-    ``mode="offline"`` minimises the same energy summed over the whole
+    ``mode="offline"`` minimises the paper's energy summed over the whole
     sequence, non-causally, by dynamic programming over the candidates followed
     by block coordinate descent; its total energy is never above the causal
     solution's.
@@ -67,12 +84,21 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         ``OffsetForestRegressor()``.
     alpha : float in [0, 1], default=0.5
         Weight of the density term; ``1 - alpha`` weighs the temporal term.
+        ``alpha=1`` drops the temporal term: each frame takes its density's
+        mode (with a broad bandwidth, the wrapped model's mean prediction), so
+        a tuning grid that holds ``alpha=1`` cannot end below the per-frame
+        model on its validation data. Recommended grids:
+        ``{"alpha": [0.3, 0.5, 0.7, 0.9, 1.0], "bandwidth": [0.01, 0.03, 0.1,
+        0.3, 1.0]}`` (plus ``"prior": ["paper", "velocity"]``), with
+        metadata routing on so that every sequence is scored whole.
     bandwidth : float or "auto", default="auto"
         :math:`h` in the estimator's normalised target units (0.001-10 are all
         handled). ``"auto"`` picks, at fit time, the bandwidth whose
         broad-kernel smoothing gain best trades lag against noise for the
         training sequences (see ``_auto_bandwidth``; it costs two extra fits on
-        half the data each). The paper's values are ``h_D = 0.01`` (skeletons)
+        half the data each), and keeps it only if the smoother then beats its
+        per-frame model on those out-of-fold candidates (else ``alpha_`` is 1:
+        the per-frame model). The paper's values are ``h_D = 0.01`` (skeletons)
         and ``h_Y = 0.03`` (tags); ``GridSearchCV`` over ``bandwidth`` and
         ``alpha`` usually does a little better than ``"auto"``.
     bounds : (low, high) or None, default=None
@@ -80,6 +106,9 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         with bounds is a tagger: skeleton targets (``3 J`` columns) are refused
         at fit with a message saying so.
     mode : {"causal", "offline"}, default="causal"
+        ``"offline"`` minimises the paper's sequence energy (zero-velocity
+        prior, whatever ``prior`` says): with the future in view there is no
+        lag to remove.
     tol : float, default=1e-6
         Convergence threshold of the minimiser, relative to :math:`\\sigma_i`.
     max_iter : int, default=200
@@ -95,6 +124,12 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         +1.6 % depending on the tracker and bandwidth (off by default since
         it can cost accuracy; see the simulator documentation); it cuts the
         output's bone-length CV about threefold.
+    prior : {"paper", "velocity"}, default="paper"
+        What the temporal term pulls toward: the previous output (the paper's
+        zero-velocity prior) or its damped constant-velocity extrapolation.
+    damping : float in [0, 1], default=0.8
+        :math:`d` of ``prior="velocity"``: the share of the last output's
+        velocity carried into the prediction (0 is the paper's prior).
     n_jobs : int, default=None
         The two fits of ``bandwidth="auto"`` run in parallel, through joblib:
         under ``joblib.parallel_config(backend="dask")`` on a Dask cluster
@@ -110,6 +145,9 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         The fitted clone of ``estimator``.
     bandwidth_ : float
         The bandwidth used.
+    alpha_ : float
+        The density weight used: ``alpha``, or 1 when ``bandwidth="auto"``
+        found the temporal term worse than none out of fold.
     n_outputs_ : int
     n_features_in_ : int
 
@@ -145,13 +183,15 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         "tol": [Interval(Real, 0, None, closed="neither")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
         "bone_lengths": [StrOptions({"free", "sequence"})],
+        "prior": [StrOptions({"paper", "velocity"})],
+        "damping": [Interval(Real, 0, 1, closed="both")],
         "n_jobs": [Integral, None],
         "verbose": VERBOSE,
     }
 
     def __init__(
         self, estimator=None, *, alpha=0.5, bandwidth="auto", bounds=None, mode="causal", tol=1e-6, max_iter=200,
-        bone_lengths="free", n_jobs=None, verbose=0,
+        bone_lengths="free", prior="paper", damping=0.8, n_jobs=None, verbose=0,
     ):
         self.estimator = estimator
         self.alpha = alpha
@@ -161,6 +201,8 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         self.tol = tol
         self.max_iter = max_iter
         self.bone_lengths = bone_lengths
+        self.prior = prior
+        self.damping = damping
         self.n_jobs = n_jobs
         self.verbose = verbose
 
@@ -228,9 +270,9 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
             self._rebuild_derived()
         if self.bandwidth == "auto":
             with timed("TemporalSmoother", "(step 3 of 3) bandwidth='auto' (out-of-fold fits)", self.verbose):
-                self.bandwidth_ = self._auto_bandwidth(X, y, groups, params)
+                self.bandwidth_, self.alpha_ = self._auto_bandwidth(X, y, groups, params)
         else:
-            self.bandwidth_ = float(self.bandwidth)
+            self.bandwidth_, self.alpha_ = float(self.bandwidth), float(self.alpha)
         return self
 
     def _check_tags(self, y):
@@ -244,7 +286,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
             )
 
     def _auto_bandwidth(self, X, y, groups, params):
-        """The bandwidth whose broad-regime smoothing gain suits the training motion.
+        """The bandwidth whose broad-regime smoothing gain suits the training motion, and the weight.
 
         For a wide kernel the energy is nearly quadratic and the causal optimum is
         exponential smoothing of the mean, :math:`y_i = K \\bar c_i + (1 - K) y_{i-1}`
@@ -252,35 +294,61 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         per frame under prediction noise of variance :math:`r`, the error of such
         a filter is :math:`v^2 (1 - K)^2 / K^2` (lag) plus :math:`r K / (2 - K)`
         (noise). ``v^2`` is measured on the training sequences and ``r`` from
-        out-of-fold predictions of a two-fold split by sequence (the wrapped
-        estimator's own predictions when it is a ``FrozenEstimator``, whose
-        training data are elsewhere); the minimising K then fixes the bandwidth.
+        out-of-fold candidates of a two-fold split by sequence (the wrapped
+        estimator's own when it is a ``FrozenEstimator``, whose training data are
+        elsewhere); the minimising K then fixes the bandwidth.
+
+        The model then runs, causally, on those out-of-fold candidates: if it
+        does worse there than their per-frame mean (the wrapped model's own
+        prediction), the temporal term is dropped (``alpha_ = 1`` with a kernel
+        so broad that the density's mode is the mean), so that ``"auto"`` never
+        chooses a smoother worse than its own per-frame model out of fold.
+
+        Returns
+        -------
+        bandwidth, alpha : float, float
         """
         Y = y.reshape(y.shape[0], -1)
+        alpha = float(self.alpha)
         g = check_groups(groups, X.shape[0])
         seqs = [rows for rows in sequence_indices(g) if rows.size > 1]
         if not seqs:
-            return 1.0
+            return 1.0, alpha
         v2 = np.mean(np.concatenate([np.sum(np.diff(Y[r], axis=0) ** 2, axis=1) for r in seqs]))
-        r = self._residual_variance(X, y, g, params)
-        alpha = float(self.alpha)
-        if alpha >= 1.0 or alpha <= 0.0 or r <= 0.0:
-            return 1.0  # no temporal trade-off to balance
-        K = np.linspace(1e-3, 1.0, 2000)
-        gain = K[np.argmin(v2 * (1 - K) ** 2 / K**2 + r * K / (2 - K))]
-        sigma2 = alpha * (1.0 - gain) / ((1.0 - alpha) * gain)
-        _, scale = self._candidates(X)
+        C, scale = self._out_of_fold_candidates(X, y, g, params)
+        per_frame = mean_over_candidates(C)
+        r = float(np.mean(np.sum((per_frame - Y) ** 2, axis=1)))
         unit = float(np.median(world_unit(scale)))
-        return float(max(np.sqrt(sigma2), 1e-3) / unit)
+        if alpha >= 1.0:
+            return 1.0, alpha  # no temporal term to weigh
+        if alpha <= 0.0 or r <= 0.0:
+            bandwidth = 1.0  # no trade-off to balance: the check below decides
+        else:
+            K = np.linspace(1e-3, 1.0, 2000)
+            gain = K[np.argmin(v2 * (1 - K) ** 2 / K**2 + r * K / (2 - K))]
+            sigma2 = alpha * (1.0 - gain) / ((1.0 - alpha) * gain)
+            bandwidth = float(max(np.sqrt(sigma2), 1e-3) / unit)
+        smoothed = self._run_with(C, scale, g, bandwidth, alpha)
+        skeleton = self._score_skeleton()
+        if negated_error(Y, smoothed, skeleton) < negated_error(Y, per_frame, skeleton):
+            return PER_FRAME_BANDWIDTH, 1.0
+        return bandwidth, alpha
 
-    def _residual_variance(self, X, y, groups, params):
-        Y = y.reshape(y.shape[0], -1)
+    def _out_of_fold_candidates(self, X, y, groups, params):
+        """Candidates (and frame scales) of each row from a model that did not see its sequence."""
         base = self._base()
         if isinstance(base, FrozenEstimator):
-            pred = self.estimator_.predict(X)
-        else:  # two folds by sequence; one sequence: its two halves in time
-            pred = out_of_fold_predict(base, X, y, groups, sequence_cv(2, groups), params, n_jobs=self.n_jobs)
-        return float(np.mean(np.sum((np.asarray(pred).reshape(Y.shape) - Y) ** 2, axis=1)))
+            return self._candidates(X)
+        return out_of_fold_apply(
+            base, X, y, groups, sequence_cv(2, groups), params, n_jobs=self.n_jobs, apply=_fold_candidates
+        )
+
+    def _run_with(self, C, scale, groups, bandwidth, alpha):
+        """Causal outputs on given candidates at a trial bandwidth and weight (fitted state untouched)."""
+        trial = copy.copy(self)
+        trial.bandwidth_, trial.alpha_ = bandwidth, alpha
+        inputs = (C, trial._inv_s2(scale))
+        return run_causal(trial, inputs, sequence_indices(groups), self.n_outputs_)
 
     # -------------------------------------------------------------- helpers
     _derived_attributes = ("_source", "_keeper")
@@ -318,19 +386,37 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         return C, self._inv_s2(scale)
 
     def _start(self, inputs):
-        return self._kept(self._first(inputs[0]), None)
+        return self._kept(self._first(inputs[0]), None, None)
 
     def _next(self, inputs, state):
         C, inv_s2 = inputs
-        y = minimize_frames(C, inv_s2, state[0], float(self.alpha), self._bounds(), float(self.tol), int(self.max_iter))
-        return self._kept(y, state[1:])
+        y = minimize_frames(
+            C, inv_s2, self._predicted(state), self.alpha_, self._bounds(), float(self.tol), int(self.max_iter)
+        )
+        return self._kept(y, state[0], state[2:])
 
-    def _kept(self, y, lengths):
-        """The output and the state: y, then the running bone lengths when they are held."""
-        if self._keeper is None:
-            return y, (y,)
-        y, lengths = self._keeper.update(y, lengths or None)
-        return y, (y,) + lengths
+    def _predicted(self, state):
+        """Where the temporal term pulls frame i: Eq. 14/18's :math:`y_{i-1}`, or its damped extrapolation."""
+        last, velocity = state[0], state[1]
+        if self._causal_prior() == "paper":
+            return last
+        guess = last + float(self.damping) * velocity
+        bounds = self._bounds()
+        return guess if bounds is None else np.clip(guess, *bounds)
+
+    def _causal_prior(self):
+        # the offline mode minimises the paper's sequence energy; its causal pass (the
+        # solution it starts from and never does worse than) uses the same prior
+        return "paper" if self.mode == "offline" else self.prior
+
+    def _kept(self, y, last, lengths):
+        """The output and the state: y, its velocity, then the running bone lengths when they are held."""
+        if self._keeper is not None:
+            y, lengths = self._keeper.update(y, lengths or None)
+        else:
+            lengths = ()
+        velocity = np.zeros_like(y) if last is None else y - last
+        return y, (y, velocity) + tuple(lengths)
 
     def _run(self, inputs, groups):
         seqs = sequence_indices(groups)
@@ -344,7 +430,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
             done = 0
             for rows in seqs:
                 out[rows] = smooth_offline(
-                    C[rows], inv_s2[rows], float(self.alpha), out[rows], self._bounds(),
+                    C[rows], inv_s2[rows], self.alpha_, out[rows], self._bounds(),
                     float(self.tol), int(self.max_iter),
                 )
                 if self._keeper is not None:
@@ -373,7 +459,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         C, inv_s2 = self._prepare(X)
         Y = np.asarray(y, dtype=np.float64).reshape(X.shape[0], -1)
         return np.array(
-            [sequence_energy(Y[r], C[r], inv_s2[r], float(self.alpha)) for r in sequence_indices(g)]
+            [sequence_energy(Y[r], C[r], inv_s2[r], self.alpha_) for r in sequence_indices(g)]
         )
 
     def stream(self):

@@ -210,3 +210,94 @@ def test_no_routing_warning_outside_a_search_or_with_routing(monkeypatch):
         with sklearn.config_context(enable_metadata_routing=True):
             GridSearchCV(model, {"alpha": [0.3, 0.7]}, cv=GroupKFold(3)).fit(X, TAGS, groups=G)
     assert not _causal._ROUTING_WARNED
+
+
+def _ramp(n_frames=60, n_sequences=3):
+    """Tags rising at constant speed, and a 1-nearest-neighbour model that recalls them exactly."""
+    t = np.tile(np.arange(n_frames), n_sequences)
+    tags = t / (n_frames - 1.0)
+    Xr = np.c_[tags, np.zeros_like(tags)]
+    g = np.repeat(np.arange(n_sequences), n_frames)
+    return Xr, tags, g
+
+
+def test_velocity_prior_removes_the_lag_of_a_ramp():
+    Xr, tags, g = _ramp()
+    kw = dict(alpha=0.5, bandwidth=1.0)
+    paper = TemporalSmoother(KNeighborsRegressor(1), prior="paper", **kw).fit(Xr, tags, groups=g)
+    moving = TemporalSmoother(KNeighborsRegressor(1), prior="velocity", damping=1.0, **kw).fit(Xr, tags, groups=g)
+    tail = (np.arange(tags.size) % 60) >= 40
+    speed = 1.0 / 59
+    behind_paper = np.mean(tags[tail] - paper.predict(Xr, groups=g)[tail]) / speed
+    behind_moving = np.mean(tags[tail] - moving.predict(Xr, groups=g)[tail]) / speed
+    # the zero-velocity prior trails a ramp by (1 - K) / K frames; a velocity prior catches up
+    assert behind_paper > 0.3
+    assert abs(behind_moving) < 1e-3
+
+
+def test_velocity_prior_cuts_the_lag_of_a_swing():
+    from skpose.metrics import lag_frames
+
+    t = np.tile(np.arange(120.0), 2)
+    phase = t / 6.0
+    Xs, ys, g = np.c_[np.sin(phase), np.cos(phase)], np.sin(phase), np.repeat([0, 1], 120)
+    lags = {}
+    for prior in ("paper", "velocity"):
+        model = TemporalSmoother(KNeighborsRegressor(1), alpha=0.5, bandwidth=1.0, prior=prior, damping=1.0)
+        lags[prior] = lag_frames(ys, model.fit(Xs, ys, groups=g).predict(Xs, groups=g), groups=g)
+    assert lags["paper"] > 0.5
+    assert abs(lags["velocity"]) < 0.25 * lags["paper"]
+
+
+def test_velocity_prior_with_no_damping_is_the_papers():
+    Xr, tags, g = _ramp()
+    kw = dict(alpha=0.5, bandwidth=0.3, bounds=(0.0, 1.0))
+    a = TemporalSmoother(KNeighborsRegressor(3), **kw).fit(Xr, tags, groups=g).predict(Xr, groups=g)
+    b = TemporalSmoother(KNeighborsRegressor(3), prior="velocity", damping=0.0, **kw).fit(Xr, tags, groups=g)
+    assert np.array_equal(a, b.predict(Xr, groups=g))
+
+
+@pytest.mark.parametrize("backend", ["numpy", "compiled"])
+def test_velocity_prior_stream_equals_predict(backend, monkeypatch):
+    from skpose import _energy, _fastpath
+
+    if backend == "compiled" and not _fastpath.energy_available():
+        pytest.skip("numba not installed")
+    if backend == "numpy":
+        monkeypatch.setattr(_fastpath, "energy_available", lambda: False)
+    model = TemporalSmoother(
+        OffsetForestRegressor(n_estimators=6, random_state=0), bandwidth=0.3, prior="velocity", damping=0.8
+    ).fit(X, Y, groups=G)
+    rows = G == G[0]
+    live = model.stream()
+    streamed = np.array([live.update(frame) for frame in X[rows]])
+    assert np.array_equal(streamed, model.predict(X[rows]))
+    tags = TemporalSmoother(KNeighborsRegressor(4), bounds=(0.0, 1.0), bandwidth=0.05, prior="velocity")
+    tags.fit(X, TAGS, groups=G)
+    out = tags.predict(X, groups=G)
+    assert np.all((out >= 0) & (out <= 1))
+    live = tags.stream()
+    assert np.array_equal([live.update(f) for f in X[rows]], out[rows])
+    assert _energy.BACKENDS  # the module under test
+
+
+def test_alpha_extremes_are_reachable():
+    Xr, tags, g = _ramp()
+    knn = KNeighborsRegressor(3)
+    # alpha = 1: no temporal term; a broad kernel's mode is the per-frame mean
+    per_frame = TemporalSmoother(knn, alpha=1.0, bandwidth=1e3).fit(Xr, tags, groups=g)
+    assert np.allclose(per_frame.predict(Xr, groups=g), per_frame.estimator_.predict(Xr), atol=1e-6)
+    # alpha = 0: the output stays at its prediction (the first frame, for the paper's prior)
+    still = TemporalSmoother(knn, alpha=0.0, bandwidth=0.1).fit(Xr, tags, groups=g).predict(Xr, groups=g)
+    assert np.allclose(still[g == 0], still[0])
+
+
+def test_auto_bandwidth_never_loses_to_the_per_frame_model_out_of_fold():
+    # noise-free exemplars: any smoothing only adds lag, so "auto" must drop the temporal term
+    Xr, tags, g = _ramp(n_frames=40, n_sequences=4)
+    model = TemporalSmoother(KNeighborsRegressor(1), alpha=0.5).fit(Xr, tags, groups=g)
+    assert model.alpha_ == 1.0
+    assert np.allclose(model.predict(Xr, groups=g), model.estimator_.predict(Xr), atol=1e-6)
+    # noisy exemplars: the temporal term pays and is kept
+    noisy = TemporalSmoother(OffsetForestRegressor(n_estimators=6, random_state=0), alpha=0.5).fit(X, Y, groups=G)
+    assert noisy.alpha_ == 0.5
