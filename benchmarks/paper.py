@@ -50,6 +50,7 @@ from skpose import (
 from skpose.datasets import load_paper_splits, make_swings
 from skpose.metrics import mean_sum_joint_error, per_joint_error, tag_rms_error
 
+import _lag_table
 from paper_report import figures, markdown
 
 # The paper's numbers (Sec. 4.1.2, 4.2.2, Table 1). RFRA is shown only as a bar.
@@ -576,6 +577,8 @@ def main(argv=None):
     log.step("tags")
     results["tag"] = tag_experiments(data, cfg, log)
     tag_params = results["tag"]["tuning"]["RFRT"]["chosen"]
+    tune = lambda *a, **kw: tune_smoother(*a, random_state=args.random_state, fraction=cfg["validation_fraction"], **kw)
+    results["lag_jitter"] = _lag_table.lag_jitter(data, cfg, log, tune, results)
     log.step("tag training size")
     results["tag_training_size"] = tag_training_size(data, cfg, log, tag_params)
     log.step("tag sweeps")
@@ -589,7 +592,9 @@ def main(argv=None):
     log.step(None)
     results["step_s"] = log.steps
     results["elapsed_s"] = time.perf_counter() - log.start
-    report = markdown(results)
+    if results["figures"]:
+        results["figures"].append(_lag_table.figure(results["lag_jitter"], out_dir / "lag_jitter.png").name)
+    report = markdown(results) + "\n" + _lag_table.markdown(results["lag_jitter"])
     (out_dir / "paper.md").write_text(report)
     (out_dir / "paper.json").write_text(json.dumps(_public(results), indent=2))
     print(report)

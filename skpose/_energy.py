@@ -2,7 +2,10 @@
 
 For one frame with candidates :math:`c_1..c_K` (world units), bandwidth
 :math:`\\sigma` (:math:`\\lambda_i h_D` for skeletons, :math:`h` for tags) and
-the previous output :math:`p`,
+the prior :math:`p` (the previous output in the paper's Eq. 14/18, or the
+damped constant-velocity prediction of ``TemporalSmoother(prior="velocity")``;
+either way a point fixed before the frame is minimised, so both backends take
+it as an argument and nothing below depends on which),
 
 .. math::
 
@@ -268,7 +271,8 @@ def minimize_frames(C, inv_s2, prior, alpha, bounds=None, tol=1e-6, max_iter=200
     inv_s2 : ndarray of shape (n,)
         :math:`1 / \\sigma^2` per frame.
     prior : ndarray of shape (n, d) or None
-        Previous outputs; ``None`` minimises :math:`-\\log P` alone.
+        Target of the temporal term (previous outputs, or their extrapolation);
+        ``None`` minimises :math:`-\\log P` alone.
     alpha : float
     bounds : (low, high) or None
     tol : float
