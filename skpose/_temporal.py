@@ -358,6 +358,8 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         # deep-copies the estimator before n_outputs_ exists): nothing to rebuild yet
         if not hasattr(self, "n_outputs_"):
             return
+        if not hasattr(self, "alpha_") and hasattr(self, "bandwidth_"):
+            self.alpha_ = float(self.alpha)  # a model saved before alpha_ existed used alpha
         try:
             self._source = candidate_source(self.estimator_)
         except (AttributeError, NotFittedError):

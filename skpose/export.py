@@ -296,9 +296,10 @@ def to_onnx(model, *, candidates=False):
         ExtraTreesRegressor)`` (:func:`skpose.baselines.rfr_tagger`); any of
         them inside ``FrozenEstimator``. A :class:`~skpose.TemporalSmoother`
         exports its per-frame model with ``candidates=True`` and its
-        ``alpha``, ``bandwidth_`` and ``bounds`` in the graph's metadata
-        (``skpose.alpha``, ...), so that a host can run the temporal energy
-        of Eq. 14 / 18 itself. Anything else raises ``NotImplementedError``
+        ``alpha_``, ``bandwidth_`` and ``bounds`` in the graph's metadata
+        (``skpose.alpha``, ...; with ``prior="velocity"`` also
+        ``skpose.prior`` and ``skpose.damping``), so that a host can run the
+        temporal energy of Eq. 14 / 18 itself. Anything else raises ``NotImplementedError``
         or ``TypeError`` naming what is not supported.
     candidates : bool, default=False
         Also output every tree's candidate (Eq. 5 / 16) and, for correctors,
@@ -345,7 +346,10 @@ def to_onnx(model, *, candidates=False):
         check_is_fitted(model)
         if model.mode != "causal":
             raise NotImplementedError("mode='offline' looks at future frames; only the causal smoother exports.")
-        meta = {"alpha": model.alpha, "bandwidth": model.bandwidth_, "bounds": model.bounds}
+        meta = {"alpha": model.alpha_, "bandwidth": model.bandwidth_, "bounds": model.bounds}
+        if model.prior == "velocity":
+            # absent: the paper's prior, the previous output
+            meta.update(prior=model.prior, damping=model.damping)
         model, candidates = model.estimator_, True
     model = _unwrap(model)
     if not isinstance(model, (OffsetForestRegressor, CascadeRegressor, Pipeline)):
