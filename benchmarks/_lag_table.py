@@ -36,6 +36,9 @@ QUICK_GRID = {"bandwidth": [0.03, 0.3, 1.0], "alpha": [0.3, 0.5, 0.9, 1.0]}
 DAMPING = [0.5, 0.8, 1.0]
 QUICK_DAMPING = [0.5, 1.0]
 ONE_EURO_GRID = {"min_cutoff": [0.3, 1.0, 3.0], "beta": [0.0, 0.05, 0.5, 5.0]}
+# the lag-jitter trade-off of each prior: alpha swept at a broad kernel (nearly quadratic energy)
+FRONTIER_ALPHAS = [0.1, 0.2, 0.3, 0.5, 0.7, 0.9]
+FRONTIER = {"paper prior": {"prior": "paper"}, "motion prior": {"prior": "velocity", "damping": 0.5}}
 HOLT_GRID = {
     "smoothing": [0.25, 0.5, 0.75], "correction": [0.25, 0.5], "prediction": [0.25, 0.5],
     "jitter_radius": [0.03, 0.1], "max_deviation_radius": [0.04, 0.1],
@@ -55,6 +58,18 @@ def _row(y, pred, groups, accuracy, unit):
         "jitter": unit * jitter(pred, groups=groups),
         "lag": lag_frames(y, pred, groups=groups),
     }
+
+
+def _frontier(base, Xtr, ytr, gtr, Xte, yte, gte, accuracy, unit, bounds=None):
+    """Rows of the alpha sweep of both priors at h = 1, for the lag-jitter figure."""
+    out = {}
+    for label, kw in FRONTIER.items():
+        out[label] = []
+        for alpha in FRONTIER_ALPHAS:
+            model = TemporalSmoother(FrozenEstimator(base), alpha=alpha, bandwidth=1.0, bounds=bounds, **kw)
+            pred = model.fit(Xtr, ytr, groups=gtr).predict(Xte, groups=gte)
+            out[label].append({"alpha": alpha, **_row(yte, pred, gte, accuracy, unit)})
+    return out
 
 
 def _tune_filter(make, grid, X, y, groups):
@@ -101,7 +116,9 @@ def skeleton_table(data, cfg, log, tune, models=None, preds=None):
         chosen[f"{name} (tuned)"] = params
         log(f"lag       {name}: chose {params}")
         row(f"{name} (tuned, on ST)", make(**params).fit(Xtr).predict(Xte, groups=gte))
-    return {"rows": rows, "chosen": chosen, "units": "msJE m; acceleration mm/frame^2; jitter mm/frame^3"}
+    frontier = _frontier(models["RFR"], Xtr, ytr, gtr, Xte, yte, gte, mean_sum_joint_error, 1e3)
+    return {"rows": rows, "chosen": chosen, "frontier": frontier,
+            "units": "msJE m; acceleration mm/frame^2; jitter mm/frame^3"}
 
 
 def tag_table(data, cfg, log, tune, preds=None):
@@ -126,7 +143,9 @@ def tag_table(data, cfg, log, tune, preds=None):
         row(f"RFRT ({label})", model.fit(Xtr, ytr, groups=gtr).predict(Xte, groups=gte))
     offline = TemporalSmoother(FrozenEstimator(rfr), bounds=(0.0, 1.0), mode="offline", **chosen["RFRT (paper prior)"])
     row("RFRT offline", offline.fit(Xtr, ytr, groups=gtr).predict(Xte, groups=gte))
-    return {"rows": rows, "chosen": chosen, "units": "RMS; acceleration and jitter in tag units per frame^2 / ^3"}
+    frontier = _frontier(rfr, Xtr, ytr, gtr, Xte, yte, gte, tag_rms_error, 1.0, bounds=(0.0, 1.0))
+    return {"rows": rows, "chosen": chosen, "frontier": frontier,
+            "units": "RMS; acceleration and jitter in tag units per frame^2 / ^3"}
 
 
 def lag_jitter(data, cfg, log, tune, results=None):
@@ -151,6 +170,13 @@ def markdown(table):
             lines.append(f"| {name} | {r['accuracy']:.4f} | {r['acceleration']:.3f} | {r['jitter']:.3f} | "
                          f"{r['lag']:+.2f} |")
         lines += ["", "Chosen parameters: " + "; ".join(f"{k}: {v}" for k, v in part["chosen"].items()), ""]
+        lines += [f"RFRT with h = 1 and alpha swept ({acc}, acceleration error, jitter, lag):", "",
+                  "| prior | " + " | ".join(f"alpha {a}" for a in FRONTIER_ALPHAS) + " |",
+                  "|---|" + "---|" * len(FRONTIER_ALPHAS)]
+        for label, points in part["frontier"].items():
+            cells = [f"{r['accuracy']:.4f}, {r['acceleration']:.2f}, {r['jitter']:.2f}, {r['lag']:+.2f}" for r in points]
+            lines.append(f"| {label} | " + " | ".join(cells) + " |")
+        lines.append("")
     return "\n".join(lines) + "\n"
 
 
@@ -163,9 +189,13 @@ def figure(table, path):
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), layout="constrained")
     for ax, key, unit in zip(axes, ("skeleton", "tag"), ("mm / frame³", "tag / frame³")):
+        for label, points in table[key]["frontier"].items():
+            ax.plot([r["jitter"] for r in points], [r["lag"] for r in points], "-", lw=1, alpha=0.6,
+                    label=f"RFRT, {label}, alpha {FRONTIER_ALPHAS[0]}-{FRONTIER_ALPHAS[-1]} (h = 1)")
         for name, r in table[key]["rows"].items():
             ax.scatter(r["jitter"], r["lag"], s=40)
             ax.annotate(name, (r["jitter"], r["lag"]), fontsize=8, xytext=(4, 3), textcoords="offset points")
+        ax.legend(fontsize=7, loc="best")
         ax.axhline(0.0, color="grey", lw=0.8)
         ax.axhline(1.0, color="grey", lw=0.8, ls="--")
         ax.set_xscale("log")
