@@ -36,6 +36,8 @@ QUICK_GRID = {"bandwidth": [0.03, 0.3, 1.0], "alpha": [0.3, 0.5, 0.9, 1.0]}
 DAMPING = [0.5, 0.8, 1.0]
 QUICK_DAMPING = [0.5, 1.0]
 ONE_EURO_GRID = {"min_cutoff": [0.3, 1.0, 3.0], "beta": [0.0, 0.05, 0.5, 5.0]}
+# frames searched either way by lag_frames (a heavily smoothed tag trails by 10)
+MAX_LAG = 20
 # the lag-jitter trade-off of each prior: alpha swept at a broad kernel (nearly quadratic energy)
 FRONTIER_ALPHAS = [0.1, 0.2, 0.3, 0.5, 0.7, 0.9]
 FRONTIER = {"paper prior": {"prior": "paper"}, "motion prior": {"prior": "velocity", "damping": 0.5}}
@@ -56,7 +58,7 @@ def _row(y, pred, groups, accuracy, unit):
         "accuracy": float(accuracy(y, pred)),
         "acceleration": unit * acceleration_error(y, pred, groups=groups),
         "jitter": unit * jitter(pred, groups=groups),
-        "lag": lag_frames(y, pred, groups=groups),
+        "lag": lag_frames(y, pred, groups=groups, max_lag=MAX_LAG),
     }
 
 
@@ -131,9 +133,15 @@ def tag_table(data, cfg, log, tune, preds=None):
     rfr = make().fit(Xtr, ytr)
     rows, chosen = {}, {}
     row = lambda name, pred: rows.__setitem__(name, _row(yte, pred, gte, tag_rms_error, 1.0))
+    if "K-SYS" not in preds:
+        preds["K-SYS"] = baselines.ksys_tagger().fit(Xtr, ytr).predict(Xte)
+    if "KNNS" not in preds:
+        knns, params, _ = _tuned_smoother(tune, baselines.knn_tagger, baselines.knn_tagger().fit(Xtr, ytr), Xtr, ytr,
+                                          gtr, QUICK_GRID if cfg["quick"] else GRID, bounds=(0.0, 1.0))
+        chosen["KNNS"] = params
+        preds["KNNS"] = knns.fit(Xtr, ytr, groups=gtr).predict(Xte, groups=gte)
     for name in ("K-SYS", "KNNS"):
-        if name in preds:
-            row(name, preds[name])
+        row(name, preds[name])
     row("RFR", rfr.predict(Xte))
     for prior, grid in _grids(cfg["quick"]).items():
         label = "paper prior" if prior == "paper" else "motion prior"
@@ -162,19 +170,20 @@ def lag_jitter(data, cfg, log, tune, results=None):
 def markdown(table):
     """The two tables as markdown, with the Done-when checks of issue 15."""
     lines = ["## Lag and jitter (issue 15)", ""]
-    for key, title, acc in (("skeleton", "Skeletons", "msJE"), ("tag", "Tags", "RMS")):
+    for key, title, acc, fmt in (("skeleton", "Skeletons", "msJE", ".3f"), ("tag", "Tags", "RMS", ".4f")):
         part = table[key]
         lines += [f"### {title} ({part['units']})", "",
                   f"| model | {acc} | acceleration error | jitter | lag (frames) |", "|---|---|---|---|---|"]
         for name, r in part["rows"].items():
-            lines.append(f"| {name} | {r['accuracy']:.4f} | {r['acceleration']:.3f} | {r['jitter']:.3f} | "
+            lines.append(f"| {name} | {r['accuracy']:.4f} | {r['acceleration']:{fmt}} | {r['jitter']:{fmt}} | "
                          f"{r['lag']:+.2f} |")
         lines += ["", "Chosen parameters: " + "; ".join(f"{k}: {v}" for k, v in part["chosen"].items()), ""]
         lines += [f"RFRT with h = 1 and alpha swept ({acc}, acceleration error, jitter, lag):", "",
                   "| prior | " + " | ".join(f"alpha {a}" for a in FRONTIER_ALPHAS) + " |",
                   "|---|" + "---|" * len(FRONTIER_ALPHAS)]
         for label, points in part["frontier"].items():
-            cells = [f"{r['accuracy']:.4f}, {r['acceleration']:.2f}, {r['jitter']:.2f}, {r['lag']:+.2f}" for r in points]
+            cells = [f"{r['accuracy']:.4f}, {r['acceleration']:{fmt}}, {r['jitter']:{fmt}}, {r['lag']:+.2f}"
+                     for r in points]
             lines.append(f"| {label} | " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines) + "\n"
