@@ -298,7 +298,8 @@ def to_onnx(model, *, candidates=False):
         exports its per-frame model with ``candidates=True`` and its
         ``alpha_``, ``bandwidth_`` and ``bounds`` in the graph's metadata
         (``skpose.alpha``, ...; with ``prior="velocity"`` also
-        ``skpose.prior`` and ``skpose.damping``), so that a host can run the
+        ``skpose.prior`` and ``skpose.damping``; values are Python literals,
+        ``ast.literal_eval`` reads them), so that a host can run the
         temporal energy of Eq. 14 / 18 itself. Anything else raises ``NotImplementedError``
         or ``TypeError`` naming what is not supported.
     candidates : bool, default=False

@@ -62,6 +62,16 @@ def test_tagger_frozen_and_smoother_metadata():
     np.testing.assert_allclose(_run(proto)["candidates"], candidates(tagger, X).values, atol=1e-6)
 
 
+def test_smoother_metadata_names_the_velocity_prior_and_the_fitted_weight():
+    tagger = baselines.rfr_tagger(5, random_state=0).fit(TRAIN.X, TRAIN.tags)
+    smoother = TemporalSmoother(tagger, alpha=0.7, bandwidth=0.03, bounds=(0.0, 1.0), prior="velocity",
+                                damping=0.8).fit(TRAIN.X, TRAIN.tags, groups=TRAIN.groups)
+    smoother.alpha_ = 1.0  # what bandwidth="auto" sets when the temporal term loses out of fold
+    meta = {p.key: p.value for p in to_onnx(smoother).metadata_props}
+    assert meta == {"skpose.alpha": "1.0", "skpose.bandwidth": "0.03", "skpose.bounds": "(0.0, 1.0)",
+                    "skpose.prior": "'velocity'", "skpose.damping": "0.8"}  # Python literals
+
+
 def test_what_is_not_exported_is_refused_by_name():
     with pytest.raises(TypeError, match="not NearestExemplarRegressor"):
         to_onnx(NearestExemplarRegressor().fit(TRAIN.X, TRAIN.y))
