@@ -20,6 +20,9 @@ One module per source, as in :mod:`sklearn.datasets`:
   :func:`load_training_data` (``_training``);
 * motion capture: :func:`read_c3d`, :func:`read_bvh`, :func:`gears_joint_centers`
   (``_mocap``);
+* pairing a tracker recording with motion capture of the same motion:
+  :func:`pair_recordings`, :func:`default_joint_map`, :class:`PairingReport`
+  (``_pairing``, with ``_clock`` and ``_rigid``);
 * sensor placement and resampling: :func:`to_sensor_space`, :func:`resample`
   (``_placement``).
 """
@@ -32,6 +35,7 @@ from ._generator import make_swings
 from ._kinect import simulate_kinect
 from ._kinect_v2 import KINECT_V2_JOINT_ORDER, read_kinect_v2_text
 from ._mocap import CMU_JOINT_MAP, GEARS_REQUIRED_MARKERS, gears_joint_centers, read_bvh, read_c3d
+from ._pairing import PairingReport, default_joint_map, pair_recordings
 from ._placement import resample, to_sensor_space
 from ._recordings import READERS, read_recording
 from ._splits import load_paper_splits
@@ -54,10 +58,13 @@ __all__ = [
     "MSR_JOINT_ORDER",
     "READERS",
     "TRAINING_DATA_VERSION",
+    "PairingReport",
+    "default_joint_map",
     "gears_joint_centers",
     "load_paper_splits",
     "load_training_data",
     "make_swings",
+    "pair_recordings",
     "read_azure_kinect_json",
     "read_bvh",
     "read_c3d",
