@@ -466,6 +466,8 @@ def pair_recordings(
     if not np.isfinite(m).any():
         raise ValueError("Every mapped mocap joint is NaN in every frame: nothing to pair.")
     a = pos_a[:, joints]
+    # an inferred joint (confidence 0) is often far off, in a pose-dependent way: no say in the fit
+    c = conf_a[:, joints]
     if not np.isfinite(a).any():
         raise ValueError("The tracker has none of the mapped joints in any frame.")
 
@@ -486,7 +488,7 @@ def pair_recordings(
         rows, mm = resampled(off, r)
         if len(rows) < 4:
             raise ValueError("The recordings do not overlap in time once their clocks are aligned.")
-        return rows, mm, robust_rigid_fit(mm, a[rows], trim=trim, up=up_vec)
+        return rows, mm, robust_rigid_fit(mm, a[rows], weights=c[rows], trim=trim, up=up_vec)
 
     rows, mm, rigid = fit(offset, rate)
     if refine:
@@ -521,7 +523,7 @@ def pair_recordings(
             d = np.nanmedian(local, axis=0)
             shift = np.einsum("fkcd,kd->fkc", frames, d)
             shift = np.where(np.isfinite(shift), shift, d @ np.eye(3))  # frame lost: keep its typical size
-            rigid = robust_rigid_fit(mm + shift @ R, a[rows], trim=trim, up=up_vec)
+            rigid = robust_rigid_fit(mm + shift @ R, a[rows], weights=c[rows], trim=trim, up=up_vec)
             R, tr = rigid.rotation, rigid.translation
             y_known = mm @ R.T + tr + shift
         offsets = {sk.joint_names[j]: d[k] for k, j in enumerate(joints)}

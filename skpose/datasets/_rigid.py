@@ -59,7 +59,7 @@ def kabsch(src, dst, w, *, up=None, centre=True):
     return R, cd - R @ cs
 
 
-def robust_rigid_fit(src, dst, *, weights=None, trim=0.2, joint_outlier=2.5, up=None, joint_bias=True, n_iter=8):
+def robust_rigid_fit(src, dst, *, weights=None, trim=0.2, joint_outlier=2.5, up=None, joint_bias=True, joint_weights=False, n_iter=8):
     """Rigid transform of ``src`` (n_frames, n_joints, 3) onto ``dst`` robust to outlier joints and frames.
 
     Parameters
@@ -81,6 +81,8 @@ def robust_rigid_fit(src, dst, *, weights=None, trim=0.2, joint_outlier=2.5, up=
         constant offset of a joint (the tracker's placement of a knee, say)
         cannot tilt it; the translation is then the median of the joints'
         mean offsets.
+    joint_weights : bool
+        Weight each joint by the inverse square of its typical residual.
     """
     src = np.asarray(src, dtype=np.float64)
     dst = np.asarray(dst, dtype=np.float64)
@@ -98,8 +100,14 @@ def robust_rigid_fit(src, dst, *, weights=None, trim=0.2, joint_outlier=2.5, up=
     s0, d0 = np.where(finite[..., None], src, 0.0), np.where(finite[..., None], dst, 0.0)
     R, t = np.eye(3), np.zeros(3)
     for it in range(n_iter):
-        R, t = _fit_once(s0, d0, w, up, joint_bias and it > 0)
-        res = np.linalg.norm(d0 - (s0 @ R.T + t), axis=2)
+        centred = joint_bias and it > 0
+        R, t = _fit_once(s0, d0, w, up, centred)
+        diff = d0 - (s0 @ R.T + t)
+        if centred:
+            # judge each point by its distance after its joint's constant offset is removed
+            wj = np.maximum(w.sum(axis=0), 1e-12)
+            diff = diff - np.einsum("fj,fjc->jc", w, diff) / wj[:, None]
+        res = np.linalg.norm(diff, axis=2)
         res[~known] = np.nan
         w = prior.copy()
         if trim > 0:
@@ -113,6 +121,10 @@ def robust_rigid_fit(src, dst, *, weights=None, trim=0.2, joint_outlier=2.5, up=
             # never drop so many joints that the fit becomes degenerate
             if (ok_joint & ~bad).sum() >= 3:
                 w[:, bad] = 0.0
+        if joint_weights and ok_joint.any():
+            # inverse-variance weight per joint: a joint the tracker places loosely counts less
+            scale = np.where(ok_joint, per_joint, np.inf)
+            w *= (np.median(per_joint[ok_joint]) / np.maximum(scale, 1e-6)) ** 2
         if w.sum() < 3:
             w = prior.copy()
     R, t = _fit_once(s0, d0, w, up, joint_bias)
