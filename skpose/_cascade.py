@@ -131,7 +131,7 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
         self._validate_params()
         base = self._base()
         X, y = validate_skeleton_data(
-            self, X, y, reset=True, skeleton=base.skeleton, multi_output=True, y_numeric=True
+            self, X, y, reset=True, skeleton=base.skeleton, multi_output=True, y_numeric=True, allow_nan_y=True
         )
         if groups is not None:
             groups = check_groups(groups, X.shape[0])

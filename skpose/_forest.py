@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from sklearn.ensemble import RandomForestRegressor
 
 from ._compact import compact_trees, restore_trees
@@ -140,13 +141,15 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         self.random_state = random_state
         self.verbose = verbose
 
-    def _fit_regressor(self, batch, D):
+    def _fit_regressor(self, batch, D, known=None):
         self.normalizer_ = SkeletonNormalizer(
             skeleton=self.skeleton, include_confidence=self.include_confidence
         ).fit(batch.X)
         features = self.normalizer_._features(batch.rows)
         params = {k: getattr(self, k) for k in _FOREST_PARAMS}
         self.forest_ = RandomForestRegressor(**params).fit(features, D)
+        if known is not None:
+            known_leaf_means(self.forest_, features, D, known)
         self._rebuild_derived()
 
     def _regress(self, batch):
@@ -180,6 +183,39 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         if trees is not None:
             restore_trees(state["forest_"], trees)
         super().__setstate__(state)
+
+
+def known_leaf_means(forest, features, D, known):
+    """Each leaf's value per output: the mean over its (in-bag) rows whose target is known.
+
+    The trees were grown on ``D`` with unknown entries filled by the output's
+    mean known value; a leaf none of whose rows knows an output keeps that
+    forest-wide known mean. Outputs known everywhere keep exactly the leaf
+    means scikit-learn computed. Written into the trees, so every reader of
+    leaf values (predict, candidates, persistence, export) sees them.
+    """
+    counts_known = known.sum(axis=0)
+    fill = np.where(counts_known > 0, np.where(known, D, 0.0).sum(axis=0) / np.maximum(counts_known, 1), 0.0)
+    partial = np.flatnonzero(~known.all(axis=0))
+    Dk = np.where(known, D, 0.0)[:, partial]
+    K = known[:, partial].astype(np.float64)
+    # in-bag rows of each tree, with their bootstrap multiplicity (public since scikit-learn 1.4)
+    samples = forest.estimators_samples_ if forest.bootstrap else [slice(None)] * len(forest.estimators_)
+    for tree, rows in zip(forest.estimators_, samples):
+        leaves = tree.apply(features)
+        w = np.bincount(np.arange(len(D))[rows], minlength=len(D)).astype(np.float64)
+        n_nodes = tree.tree_.node_count
+        num = np.zeros((n_nodes, len(partial)))
+        den = np.zeros((n_nodes, len(partial)))
+        np.add.at(num, leaves, Dk * w[:, None])
+        np.add.at(den, leaves, K * w[:, None])
+        used = np.unique(leaves[w > 0])
+        value = tree.tree_.value  # a view of the tree's buffer: writes go into the tree
+        with np.errstate(invalid="ignore", divide="ignore"):
+            means = np.where(den[used] > 0, num[used] / den[used], fill[partial])
+        value[np.ix_(used, partial, [0])] = means[..., None]
+        if not np.allclose(tree.tree_.value[used][:, partial, 0], means):
+            raise RuntimeError("scikit-learn's tree values are not writable in place; cannot apply NaN targets.")
 
 
 def default_estimator(estimator):

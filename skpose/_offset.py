@@ -34,6 +34,26 @@ from ._validation import check_fitted, split_skeleton_rows, validate_skeleton_da
 __all__ = ["OffsetRegressor"]
 
 
+def fill_unknown_targets(D):
+    """Targets with NaN (no ground truth) filled with each output's mean known value.
+
+    Returns ``(D_filled, known)``, ``known`` None when nothing was missing.
+    An output with no known value at all gets 0: for the offset target
+    (Eq. 3), "no correction", so the model returns the tracker's position
+    for a joint that never had ground truth. With the mean filled in, an
+    unknown entry adds nothing to a squared-error split's impurity and pulls
+    no prediction toward zero offset; the forest then recomputes its leaf
+    means from the known entries only (:class:`OffsetForestRegressor`).
+    """
+    known = np.isfinite(D)
+    if known.all():
+        return D, None
+    counts = known.sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        means = np.where(counts > 0, np.where(known, D, 0.0).sum(axis=0) / np.maximum(counts, 1), 0.0)
+    return np.where(known, D, means), known
+
+
 class _SkeletonInput:
     """A validated batch: rows, the input scale and the offset reference."""
 
@@ -69,7 +89,9 @@ class _BaseOffsetRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, Regressor
     def _make_regressor(self):
         raise NotImplementedError
 
-    def _fit_regressor(self, batch, D):
+    def _fit_regressor(self, batch, D, known=None):
+        # ``known`` (NaN ground truth) is not used here: ``D`` arrives filled with
+        # each output's mean known target (see ``fill_unknown_targets``)
         self.regressor_ = self._make_regressor().fit(batch.X, D)
         self._rebuild_derived()
 
@@ -99,7 +121,10 @@ class _BaseOffsetRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, Regressor
         X : array-like of shape (n_samples, 80) or (n_samples, 60)
             Input skeletons ST (see ``docs/data-format.rst``).
         y : array-like of shape (n_samples, 60)
-            Ground-truth skeletons GT, same joint layout.
+            Ground-truth skeletons GT, same joint layout. NaN marks a joint
+            without ground truth (a marker system that gives only some
+            joints): it is learnt from the rows that know it, see
+            :func:`fill_unknown_targets`.
 
         Returns
         -------
@@ -108,7 +133,7 @@ class _BaseOffsetRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, Regressor
         self._validate_params()
         sk = get_skeleton(self.skeleton)
         X, y = validate_skeleton_data(
-            self, X, y, reset=True, skeleton=sk, allow_references=True, multi_output=True, y_numeric=True
+            self, X, y, reset=True, skeleton=sk, allow_references=True, multi_output=True, y_numeric=True, allow_nan_y=True
         )
         batch = _SkeletonInput(X, sk)
         if y.ndim != 2 or y.shape[1] != sk.n_position_columns:
@@ -118,9 +143,18 @@ class _BaseOffsetRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, Regressor
             )
         check_positive_scale(batch.scale, "input skeletons (X rows)")
         truth = y.reshape(len(batch), sk.n_joints, 3)
-        D = encode_target(self._target_kind(), truth, batch.reference, batch.scale, sk)
+        unknown = ~np.isfinite(truth)
+        kind = self._target_kind()
+        if unknown.any() and kind != "offset":
+            # hip-centred targets and lambda(GT) need whole skeletons: the tracker's
+            # joint stands in for an unknown one, whose target is then refilled below
+            truth = np.where(unknown, batch.rows.positions, truth)
+        D = encode_target(kind, truth, batch.reference, batch.scale, sk).reshape(len(batch), -1)
+        if unknown.any():
+            D[unknown.reshape(len(batch), -1)] = np.nan
+        D, known = fill_unknown_targets(D)
         self.skeleton_ = sk
-        self._fit_regressor(batch, D.reshape(len(batch), -1))
+        self._fit_regressor(batch, D, known)
         return self
 
     def _batch(self, X):

@@ -15,6 +15,7 @@ from sklearn.utils.metadata_routing import (
     _routing_enabled,
     process_routing,
 )
+from sklearn.utils import check_array, check_consistent_length
 from sklearn.utils.validation import has_fit_parameter, validate_data
 
 from ._bones import length_keeper
@@ -200,9 +201,12 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         self._input_skeleton = skeleton_of(self._base())
         X = conform_skeleton_input(self, X, self._input_skeleton, reset=True)
         y = skeleton_targets(y)
-        X, y = validate_data(
-            self, X, y, multi_output=True, y_numeric=True, dtype=np.float64, ensure_all_finite="allow-nan"
-        )
+        # NaN in y is ground truth with gaps: the wrapped estimator says whether it learns from them
+        if y is None:
+            validate_data(self, X, y)  # scikit-learn's "requires y" error
+        X = validate_data(self, X, dtype=np.float64, ensure_all_finite="allow-nan")
+        y = check_array(y, ensure_all_finite="allow-nan", ensure_2d=False, dtype=np.float64, input_name="y")
+        check_consistent_length(X, y)
         check_groups(groups, X.shape[0])
         if bounds is not None:
             self._check_tags(y)
@@ -260,7 +264,8 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         seqs = [rows for rows in sequence_indices(g) if rows.size > 1]
         if not seqs:
             return 1.0
-        v2 = np.mean(np.concatenate([np.sum(np.diff(Y[r], axis=0) ** 2, axis=1) for r in seqs]))
+        # over the known coordinates only (ground truth with gaps)
+        v2 = np.mean(np.concatenate([np.nansum(np.diff(Y[r], axis=0) ** 2, axis=1) for r in seqs]))
         r = self._residual_variance(X, y, g, params)
         alpha = float(self.alpha)
         if alpha >= 1.0 or alpha <= 0.0 or r <= 0.0:
@@ -279,7 +284,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
             pred = self.estimator_.predict(X)
         else:  # two folds by sequence; one sequence: its two halves in time
             pred = out_of_fold_predict(base, X, y, groups, sequence_cv(2, groups), params, n_jobs=self.n_jobs)
-        return float(np.mean(np.sum((np.asarray(pred).reshape(Y.shape) - Y) ** 2, axis=1)))
+        return float(np.mean(np.nansum((np.asarray(pred).reshape(Y.shape) - Y) ** 2, axis=1)))
 
     # -------------------------------------------------------------- helpers
     _derived_attributes = ("_source", "_keeper")

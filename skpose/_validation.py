@@ -271,7 +271,7 @@ def _plain_rows(estimator, X):
 
 
 def validate_skeleton_data(
-    estimator, X, y="no_validation", *, reset, skeleton, allow_references=False, **kwargs
+    estimator, X, y="no_validation", *, reset, skeleton, allow_references=False, allow_nan_y=False, **kwargs
 ):
     """``validate_data`` for skeleton rows: layout, confidences and missing joints.
 
@@ -282,6 +282,8 @@ def validate_skeleton_data(
 
     Returns ``X`` (imputed, float64), or ``(X, y)`` when ``y`` is given (a
     ``y`` of None then raises scikit-learn's "requires y" error).
+    ``allow_nan_y`` lets NaN through in ``y`` (ground truth with gaps);
+    infinity is still refused.
     """
     from sklearn.utils.validation import validate_data
 
@@ -303,7 +305,16 @@ def validate_skeleton_data(
     else:
         X = conform_skeleton_input(estimator, X, skeleton, reset=reset)
         y = skeleton_targets(y)
-        X, y = validate_data(estimator, X, y, reset=reset, ensure_all_finite="allow-nan", **kwargs)
+        if allow_nan_y and y is not None:
+            from sklearn.utils import check_array, check_consistent_length
+
+            X = validate_data(estimator, X, reset=reset, ensure_all_finite="allow-nan", dtype=kwargs["dtype"])
+            y = check_array(y, ensure_all_finite="allow-nan", ensure_2d=False, dtype=np.float64, input_name="y")
+            check_consistent_length(X, y)
+            if y.size and not np.isfinite(y).any():
+                raise ValueError("y is NaN everywhere: no ground truth to learn from.")
+        else:
+            X, y = validate_data(estimator, X, y, reset=reset, ensure_all_finite="allow-nan", **kwargs)
     has_conf, n_refs = skeleton_layout(X.shape[1], skeleton, allow_references=allow_references)
     marked = mark_untracked_joints(X, skeleton)
     if marked is not X or not finite:

@@ -2,6 +2,9 @@
 
 All skeleton metrics take ``(n_frames, 3 J)`` rows (extra confidence columns
 of a ``4 J`` row are ignored) or ``(n_frames, J, 3)`` arrays, in metres.
+A joint that is NaN in ``y_true`` has no ground truth (a marker system that
+gives only some joints, see :func:`skpose.datasets.pair_recordings`) and is
+skipped; ``return_count=True`` also returns how many joint positions were scored.
 """
 
 from __future__ import annotations
@@ -37,9 +40,31 @@ def _pair(y_true, y_pred, skeleton):
         raise ValueError(f"y_true has {a.shape[0]} frames but y_pred has {b.shape[0]}.")
     if a.shape[0] == 0:
         raise ValueError("Found empty input: at least one frame is needed.")
-    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
-        raise ValueError("y_true and y_pred must not contain NaN or infinite positions.")
+    if np.isinf(a).any() or np.isinf(b).any():
+        raise ValueError("y_true and y_pred must not contain infinite positions.")
+    known = np.all(np.isfinite(a), axis=-1)
+    if not known.any():
+        raise ValueError("y_true is NaN everywhere: no joint has ground truth to score against.")
+    if not np.all(np.isfinite(b)[known]):
+        raise ValueError("y_pred contains NaN positions where y_true is known.")
     return a, b
+
+
+def _scored(y_true, y_pred, skeleton):
+    """Per-joint errors (n_frames, J), NaN where ``y_true`` has no ground truth."""
+    a, b = _pair(y_true, y_pred, skeleton)
+    return np.sqrt(np.sum((a - b) ** 2, axis=-1))
+
+
+def _frame_mean(values, sample_weight):
+    """Weighted mean over the frames where ``values`` is known."""
+    ok = np.isfinite(values)
+    if sample_weight is not None:
+        w = np.asarray(sample_weight, dtype=np.float64)
+        if w.shape != values.shape:
+            raise ValueError(f"sample_weight has shape {w.shape}; expected {values.shape}.")
+        return float(np.average(values[ok], weights=w[ok]))
+    return float(np.mean(values[ok]))
 
 
 def _weighted_mean(values, sample_weight):
@@ -64,10 +89,9 @@ def per_joint_error(y_true, y_pred, *, skeleton="kinect20"):
     Returns
     -------
     errors : ndarray of shape (n_frames, J)
-        :math:`\\|z_j - x_j\\|_2` in metres.
+        :math:`\\|z_j - x_j\\|_2` in metres; NaN where ``y_true`` is unknown.
     """
-    a, b = _pair(y_true, y_pred, skeleton)
-    return np.sqrt(np.sum((a - b) ** 2, axis=-1))
+    return _scored(y_true, y_pred, skeleton)
 
 
 @fill_doc
@@ -85,6 +109,7 @@ def sum_joint_errors(y_true, y_pred, *, skeleton="kinect20"):
     Returns
     -------
     sje : ndarray of shape (n_frames,)
+        Over the joints with ground truth; NaN for a frame without any.
 
     Examples
     --------
@@ -94,46 +119,82 @@ def sum_joint_errors(y_true, y_pred, *, skeleton="kinect20"):
     >>> sum_joint_errors(gt, ct)
     array([0.3])
     """
-    return per_joint_error(y_true, y_pred, skeleton=skeleton).sum(axis=1)
+    errors = _scored(y_true, y_pred, skeleton)
+    known = np.isfinite(errors)
+    return np.where(known.any(axis=1), np.where(known, errors, 0.0).sum(axis=1), np.nan)
 
 
 @fill_doc
-@validate_args(_WEIGHTED_RULES)
-def mean_sum_joint_error(y_true, y_pred, *, sample_weight=None, skeleton="kinect20"):
+@validate_args({**_WEIGHTED_RULES, "return_count": ["boolean"]})
+def mean_sum_joint_error(y_true, y_pred, *, sample_weight=None, skeleton="kinect20", return_count=False):
     """Mean sJE over frames, msJE (paper Sec. 4.1.1), in metres.
+
+    Joints without ground truth (NaN in ``y_true``) are left out of each
+    frame's sum, frames without any are left out of the mean: compare msJE
+    values only over the same joints.
 
     Parameters
     ----------
     y_true, y_pred : array-like of shape (n_frames, 3 J) or (n_frames, J, 3)
     sample_weight : array-like of shape (n_frames,), default=None
     %(skeleton)s
+    return_count : bool, default=False
+        Also return the number of joint positions scored.
 
     Returns
     -------
     msje : float
+    n_scored : int
+        Only with ``return_count=True``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skpose.metrics import mean_sum_joint_error
+    >>> gt = np.zeros((2, 60)); gt[:, 3:6] = np.nan     # joint 1 has no ground truth
+    >>> pred = np.full((2, 60), 0.01)
+    >>> msje, n = mean_sum_joint_error(gt, pred, return_count=True)
+    >>> round(msje, 4), n                                 # 19 joints x 0.0173 m, 2 x 19 scored
+    (0.3291, 38)
     """
-    return _weighted_mean(sum_joint_errors(y_true, y_pred, skeleton=skeleton), sample_weight)
+    errors = _scored(y_true, y_pred, skeleton)
+    known = np.isfinite(errors)
+    sje = np.where(known.any(axis=1), np.where(known, errors, 0.0).sum(axis=1), np.nan)
+    value = _frame_mean(sje, sample_weight)
+    return (value, int(known.sum())) if return_count else value
 
 
 @fill_doc
-@validate_args(_WEIGHTED_RULES)
-def mean_per_joint_position_error(y_true, y_pred, *, sample_weight=None, skeleton="kinect20"):
+@validate_args({**_WEIGHTED_RULES, "return_count": ["boolean"]})
+def mean_per_joint_position_error(y_true, y_pred, *, sample_weight=None, skeleton="kinect20", return_count=False):
     """Mean Euclidean error over all joints and frames (MPJPE), in metres.
 
-    Equals msJE divided by the number of joints.
+    Equals msJE divided by the number of joints. Joints without ground truth
+    (NaN in ``y_true``) are skipped: the mean is over the known joints, each
+    frame weighted by ``sample_weight``.
 
     Parameters
     ----------
     y_true, y_pred : array-like of shape (n_frames, 3 J) or (n_frames, J, 3)
     sample_weight : array-like of shape (n_frames,), default=None
     %(skeleton)s
+    return_count : bool, default=False
+        Also return the number of joint positions scored.
 
     Returns
     -------
     mpjpe : float
+    n_scored : int
+        Only with ``return_count=True``.
     """
-    errors = per_joint_error(y_true, y_pred, skeleton=skeleton)
-    return _weighted_mean(errors.mean(axis=1), sample_weight)
+    errors = _scored(y_true, y_pred, skeleton)
+    known = np.isfinite(errors)
+    w = np.ones(len(errors)) if sample_weight is None else np.asarray(sample_weight, dtype=np.float64)
+    if w.shape != (len(errors),):
+        raise ValueError(f"sample_weight has shape {w.shape}; expected ({len(errors)},).")
+    weights = known * w[:, None]
+    value = float(np.sum(np.where(known, errors, 0.0) * weights) / np.sum(weights))
+    return (value, int(known.sum())) if return_count else value
 
 
 @validate_args({"y_true": ["array-like"], "y_pred": ["array-like"], "sample_weight": ["array-like", None]})
