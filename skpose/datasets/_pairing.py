@@ -50,6 +50,15 @@ _CENTRE = {
 }
 
 
+def _nanmedian(a, axis=None):
+    """``np.nanmedian`` that gives NaN for an all-NaN slice without a warning."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nanmedian(a, axis=axis)
+
+
 def _norm(name):
     return re.sub(r"[^a-z0-9]", "", str(name).lower())
 
@@ -290,8 +299,8 @@ def _swap_frames(t_m, mocap, sk, joints, tolerance):
         if p < 0:
             continue
         length = np.linalg.norm(mocap[:, k] - mocap[:, index[p]], axis=1)
-        med = np.nanmedian(length)
-        spread = 1.4826 * np.nanmedian(np.abs(length - med))
+        med = _nanmedian(length)
+        spread = 1.4826 * _nanmedian(np.abs(length - med))
         with np.errstate(invalid="ignore"):
             bad |= np.abs(length - med) > max(tolerance, 6.0 * spread)
     return bad
@@ -520,7 +529,7 @@ def pair_recordings(
             frames = _segment_frames(pos_a[rows], sk, joints)
             delta = a[rows] - y_known  # sensor space, joint centre minus target
             local = np.einsum("fkcd,fkc->fkd", frames, delta)  # in the segment's frame
-            d = np.nanmedian(local, axis=0)
+            d = _nanmedian(local, axis=0)
             shift = np.einsum("fkcd,kd->fkc", frames, d)
             shift = np.where(np.isfinite(shift), shift, d @ np.eye(3))  # frame lost: keep its typical size
             rigid = robust_rigid_fit(mm + shift @ R, a[rows], weights=c[rows], trim=trim, up=up_vec)
@@ -540,14 +549,14 @@ def pair_recordings(
     i = np.clip(np.searchsorted(t_b, t_m, side="right") - 1, 0, len(t_b) - 2)
     flagged = swap_native[i] | swap_native[i + 1]
     residual = np.linalg.norm(a[rows] - y_known, axis=2)
-    frame_res = np.nanmedian(np.where(np.isfinite(residual), residual, np.nan), axis=1) if n_rows else np.zeros(0)
-    typical = np.nanmedian(frame_res)
+    frame_res = _nanmedian(np.where(np.isfinite(residual), residual, np.nan), axis=1) if n_rows else np.zeros(0)
+    typical = _nanmedian(frame_res)
     n_known = np.isfinite(y_known).all(axis=2).sum(axis=1)
     with np.errstate(invalid="ignore"):
         good = (n_known >= 3) & ~flagged & ~(frame_res > 3.0 * typical) & np.isfinite(frame_res)
 
     trimmed = [sk.joint_names[j] for k, j in enumerate(joints) if rigid.weights[:, k].sum() == 0]
-    per_joint = {sk.joint_names[j]: float(np.nanmedian(residual[:, k])) for k, j in enumerate(joints)}
+    per_joint = {sk.joint_names[j]: float(_nanmedian(residual[:, k])) for k, j in enumerate(joints)}
     t_grid = t_a[rows]
     report = PairingReport(
         offset=float(offset),

@@ -27,6 +27,15 @@ class RigidFit:
     residual: np.ndarray  # (n_frames, n_joints) distance after the fit, NaN where unknown
 
 
+def _nanmedian(a, axis=None):
+    """``np.nanmedian`` that gives NaN for an all-NaN slice without a warning."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return np.nanmedian(a, axis=axis)
+
+
 def rotation_angle(R):
     """Angle of a rotation matrix, degrees."""
     return float(np.degrees(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0))))
@@ -113,7 +122,7 @@ def robust_rigid_fit(src, dst, *, weights=None, trim=0.2, joint_outlier=2.5, up=
         if trim > 0:
             cut = np.nanquantile(res, 1.0 - trim)
             w[res > cut] = 0.0
-        per_joint = np.nanmedian(np.where(known, res, np.nan), axis=0)
+        per_joint = _nanmedian(np.where(known, res, np.nan), axis=0)
         ok_joint = np.isfinite(per_joint)
         if joint_outlier and ok_joint.sum() > 3:
             typical = np.median(per_joint[ok_joint])
