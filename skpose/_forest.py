@@ -185,15 +185,23 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         super().__setstate__(state)
 
 
-def known_leaf_means(forest, features, D, known):
+def known_leaf_means(forest, features, D, known, min_known=None):
     """Each leaf's value per output: the mean over its (in-bag) rows whose target is known.
 
     The trees were grown on ``D`` with unknown entries filled by the output's
-    mean known value; a leaf none of whose rows knows an output keeps that
-    forest-wide known mean. Outputs known everywhere keep exactly the leaf
-    means scikit-learn computed. Written into the trees, so every reader of
-    leaf values (predict, candidates, persistence, export) sees them.
+    mean known value (so an unknown entry never pulls a split or a leaf
+    toward "no correction"). A leaf where fewer than ``min_known`` rows
+    (default: the forest's ``min_samples_leaf``, as a count) know an output
+    takes, for that output, the known mean of its nearest ancestor node that
+    has that many -- the same neighbourhood a tree grown only on the rows
+    that know the output would have ended in. Outputs known everywhere keep
+    exactly the leaf means scikit-learn computed. Written into the trees, so
+    every reader of leaf values (predict, candidates, persistence, export)
+    sees them.
     """
+    if min_known is None:
+        leaf = forest.min_samples_leaf
+        min_known = leaf if isinstance(leaf, (int, np.integer)) else max(1, int(np.ceil(leaf * len(D))))
     counts_known = known.sum(axis=0)
     fill = np.where(counts_known > 0, np.where(known, D, 0.0).sum(axis=0) / np.maximum(counts_known, 1), 0.0)
     partial = np.flatnonzero(~known.all(axis=0))
@@ -202,19 +210,27 @@ def known_leaf_means(forest, features, D, known):
     # in-bag rows of each tree, with their bootstrap multiplicity (public since scikit-learn 1.4)
     samples = forest.estimators_samples_ if forest.bootstrap else [slice(None)] * len(forest.estimators_)
     for tree, rows in zip(forest.estimators_, samples):
-        leaves = tree.apply(features)
+        t = tree.tree_
         w = np.bincount(np.arange(len(D))[rows], minlength=len(D)).astype(np.float64)
-        n_nodes = tree.tree_.node_count
-        num = np.zeros((n_nodes, len(partial)))
-        den = np.zeros((n_nodes, len(partial)))
-        np.add.at(num, leaves, Dk * w[:, None])
-        np.add.at(den, leaves, K * w[:, None])
-        used = np.unique(leaves[w > 0])
-        value = tree.tree_.value  # a view of the tree's buffer: writes go into the tree
+        # every node's sums over the in-bag rows passing through it
+        path = tree.decision_path(features).T.tocsr()
+        num = np.asarray(path @ (Dk * w[:, None]))
+        den = np.asarray(path @ (K * w[:, None]))
         with np.errstate(invalid="ignore", divide="ignore"):
-            means = np.where(den[used] > 0, num[used] / den[used], fill[partial])
-        value[np.ix_(used, partial, [0])] = means[..., None]
-        if not np.allclose(tree.tree_.value[used][:, partial, 0], means):
+            own = num / den
+        node_value = np.empty_like(num)
+        node_value[0] = np.where(den[0] > 0, own[0], fill[partial])
+        frontier = np.array([0])
+        while frontier.size:  # top-down, one depth level at a time
+            inner = frontier[t.children_left[frontier] >= 0]
+            kids = np.concatenate([t.children_left[inner], t.children_right[inner]])
+            parents = np.concatenate([inner, inner])
+            node_value[kids] = np.where(den[kids] >= min_known, own[kids], node_value[parents])
+            frontier = kids
+        used = np.flatnonzero(t.children_left < 0)
+        value = t.value  # a view of the tree's buffer: writes go into the tree
+        value[np.ix_(used, partial, [0])] = node_value[used][..., None]
+        if not np.allclose(t.value[used][:, partial, 0], node_value[used]):
             raise RuntimeError("scikit-learn's tree values are not writable in place; cannot apply NaN targets.")
 
 
