@@ -37,7 +37,7 @@ from ._docs import fill_doc
 from ._params import SKELETON, validate_args
 from ._skeleton import get_skeleton
 
-__all__ = ["plot_skeleton", "plot_skeletons", "plot_tag_curves", "plot_sweep"]
+__all__ = ["plot_skeleton", "plot_skeletons", "plot_tag_curves", "plot_sweep", "plot_pairing"]
 
 _MISSING = "skpose.plotting needs matplotlib: pip install 'skpose[plot]'"
 
@@ -580,3 +580,70 @@ def plot_sweep(ax, x, curves, *, xlabel, ylabel, yerr=None, marker="o", legend=T
     if legend and artists:
         ax.legend()
     return artists
+
+
+def plot_pairing(report, ax=None, *, normalise=True, legend=True):
+    """The two motion signals a pairing aligned, on the tracker's clock: a check of the clock found.
+
+    Parameters
+    ----------
+    report : PairingReport or dict
+        What :func:`skpose.datasets.pair_recordings` returned (its
+        ``signals``), or a dict with ``t``, ``tracker`` and ``mocap``: the
+        times and the two signals (the mocap's already on the tracker's clock).
+    ax : matplotlib Axes, default=None
+        Where to draw; None: a new figure.
+    normalise : bool, default=True
+        Scale each signal to zero mean and unit spread, so their shapes compare
+        (the correlation the clock was chosen by).
+    legend : bool, default=True
+
+    Returns
+    -------
+    ax : matplotlib Axes
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import matplotlib.pyplot as plt
+    >>> import numpy as np
+    >>> from skpose.plotting import plot_pairing
+    >>> t = np.linspace(0, 4, 120)
+    >>> ax = plot_pairing({"t": t, "tracker": np.sin(3 * t) ** 2, "mocap": np.sin(3 * t) ** 2 * 1.1})
+    >>> [line.get_label() for line in ax.get_lines()]
+    ['tracker', 'mocap (aligned)']
+    >>> plt.close(ax.figure)
+    """
+    _require_matplotlib()
+    signals = report.signals if hasattr(report, "signals") else report
+    try:
+        t = np.asarray(signals["t"], dtype=np.float64)
+        a = np.asarray(signals["tracker"], dtype=np.float64)
+        b = np.asarray(signals["mocap"], dtype=np.float64)
+    except (KeyError, TypeError):
+        raise TypeError("report must be a PairingReport or a dict with 't', 'tracker' and 'mocap'.") from None
+    if not (t.shape == a.shape == b.shape) or t.ndim != 1:
+        raise ValueError(f"t, tracker and mocap must be 1-D of one length, got {t.shape}, {a.shape}, {b.shape}.")
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(8, 2.5))
+
+    def scaled(v):
+        if not normalise:
+            return v
+        ok = np.isfinite(v)
+        sd = np.std(v[ok]) if ok.any() else 1.0
+        return (v - np.mean(v[ok])) / (sd if sd > 0 else 1.0) if ok.any() else v
+
+    ax.plot(t, scaled(a), label="tracker", color="tab:blue", linewidth=1.5)
+    ax.plot(t, scaled(b), label="mocap (aligned)", color="tab:orange", linewidth=1.2, linestyle="--")
+    ax.set_xlabel("tracker time (s)")
+    ax.set_ylabel("joint speed" + (" (normalised)" if normalise else " (m/s)"))
+    if hasattr(report, "confidence"):
+        ax.set_title(f"offset {report.offset:+.3f} s, rate {report.rate:.4f}, r = {report.confidence:.3f}",
+                     fontsize=9)  # fmt: skip
+    if legend:
+        ax.legend(loc="upper right", fontsize=8)
+    return ax

@@ -416,8 +416,15 @@ def _twin_missing_and_inf(est, d):
     if get_tags(est).target_tags.required:
         y = d.Y.copy()
         y[0, 0] = np.nan
-        with pytest.raises(ValueError, match="NaN"):
-            _fit(clone(est), d, y=y)
+        if y.shape[1] == p:
+            # ground truth with gaps (docs: own recordings) is learnt from the known entries
+            assert np.all(np.isfinite(np.asarray(_out(_fit(clone(est), d, y=y), d))))
+            y[0, 0] = np.inf
+            with pytest.raises(ValueError, match="infinity|inf"):
+                _fit(clone(est), d, y=y)
+        else:
+            with pytest.raises(ValueError, match="NaN"):
+                _fit(clone(est), d, y=y)
 
 
 def _twin_n_features_in(est, d):
