@@ -23,7 +23,8 @@ with ``depth_bias={}``.
 Then the real pairs in ``../shared/data/keraal`` (Kinect v2 + 17 optical
 surface targets, no timestamps, optical rate about twice the Kinect's): rate
 ratio, offset, each target's residual distance to its Kinect joint, and the
-figure ``docs/_static/pairing_keraal.png``.
+figure ``<out>/pairing_keraal.png`` (the guide's copy is
+``docs/_static/pairing_keraal.png``).
 
 Results: ``results/paired.json`` and ``results/paired.md``.
 """
@@ -193,7 +194,7 @@ def read_keraal_optical(path, frame_rate=60.0):
     return np.arange(len(rows)) / frame_rate, {n: pos[:, k] for k, n in enumerate(KERAAL_TARGETS)}
 
 
-def keraal(figure):
+def keraal(figure, out_dir):
     from skpose.datasets import read_kinect_v2_text
 
     out = {}
@@ -231,9 +232,10 @@ def keraal(figure):
             ax.set_title(f"KERAAL {name}: rate ratio {rep.rate:.3f}, offset {rep.offset:+.2f} s, "
                          f"r = {rep.confidence:.2f}", fontsize=9)  # fmt: skip
         fig.tight_layout()
-        path = ROOT / "docs" / "_static" / "pairing_keraal.png"
+        path = Path(out_dir) / "pairing_keraal.png"
+        path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=110)
-        out["figure"] = str(path.relative_to(ROOT))
+        out["figure"] = str(path)
     return out
 
 
@@ -284,7 +286,7 @@ def main(argv=None):
         results["generated"].append(run_profile(p, trials, args.takes, [9001, 9002, 9003], trees, True))
         print({k: v for k, v in results["generated"][-1].items() if k != "per_trial"})
     if not args.no_keraal and KERAAL.is_dir():
-        results["keraal"] = keraal(not args.no_figure)
+        results["keraal"] = keraal(not args.no_figure, args.out)
     return write_results(args.out, "paired", results, markdown)
 
 

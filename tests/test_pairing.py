@@ -57,6 +57,16 @@ def test_recovers_clock_and_frame(swings):
     assert "clock" in text and "ShoulderLeft" in text
 
 
+@pytest.mark.parametrize("rate_range", [(0.98, 1.02), (1.0, 1.0)])
+def test_rate_stays_in_range(rate_range):
+    # one short swing: the correlation is flat in the rate, and the refinement
+    # once wandered to 1.057 with (0.98, 1.02) asked for
+    swing = make_swings(n_sequences=1, random_state=5)
+    tracker, mocap, _ = _pair_case(swing, rate=1.0)
+    rep = pair_recordings(tracker, mocap, rate_range=rate_range)[3]
+    assert rate_range[0] - 1e-9 <= rep.rate <= rate_range[1] + 1e-9
+
+
 def test_exact_pairs_are_reproduced():
     """Noise-free points: the rigid fit is exact and the resampling reproduces the truth."""
     rng = np.random.default_rng(0)

@@ -192,12 +192,21 @@ def estimate_clock(ta, sa, tb, sb, *, rate_range=(0.95, 1.05), max_offset=None, 
     margin = _margin(r, k, dt)
 
     def loss(p):
+        # the refinement may not leave the rate range asked for (a short recording's
+        # correlation is flat enough in the rate to wander far off otherwise)
+        if not lo - 1e-12 <= p[1] <= hi + 1e-12:
+            return 1.0
         value, n = _ncc_at(ta, sa, tb, sb, p[0], p[1])
         return -value if n >= overlap else 1.0
 
     scale = np.array([dt, max(step, 1e-5)])
-    res = minimize(lambda q: loss(q * scale), np.array([offset, rate]) / scale, method="Nelder-Mead",
-                   options={"xatol": 1e-3, "fatol": 1e-7, "maxiter": 400})  # fmt: skip
+    if hi <= lo:
+        res = minimize(lambda q: loss([q[0] * dt, rate]), np.array([offset / dt]), method="Nelder-Mead",
+                       options={"xatol": 1e-3, "fatol": 1e-7, "maxiter": 400})  # fmt: skip
+        res.x = np.array([res.x[0], rate / scale[1]])
+    else:
+        res = minimize(lambda q: loss(q * scale), np.array([offset, rate]) / scale, method="Nelder-Mead",
+                       options={"xatol": 1e-3, "fatol": 1e-7, "maxiter": 400})  # fmt: skip
     if -res.fun >= peak - 1e-12:
         offset, rate = float(res.x[0] * scale[0]), float(res.x[1] * scale[1])
         peak = float(-res.fun)

@@ -33,7 +33,7 @@ _UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 _PARTS = {
     "Shoulder": ("shoulder", "sho", "shoul", "shldr", "sjc"),
     "Elbow": ("elbow", "elb", "ejc"),
-    "Wrist": ("wrist", "wri", "wrt", "wjc"),
+    "Wrist": ("wrist", "wri", "wrt", "wra", "wrb", "wjc"),
     "Hand": ("hand", "hnd", "fin"),
     "Hip": ("hip", "hjc", "femur"),
     "Knee": ("knee", "kne", "kjc"),
@@ -421,7 +421,8 @@ def pair_recordings(
     Examples
     --------
     The same motion seen by a tracker (30 Hz) and, 1.5 s later on its own
-    clock, by a 120 Hz mocap in a frame turned 40 degrees:
+    clock, by a 120 Hz mocap in a frame turned 40 degrees. Both clocks run at
+    the same rate here, so ``rate_range=(1, 1)``:
 
     >>> import numpy as np
     >>> from skpose.datasets import make_swings, pair_recordings
@@ -436,11 +437,20 @@ def pair_recordings(
     ...          "WristRight", "HipLeft", "KneeLeft", "AnkleLeft", "HipRight", "KneeRight", "AnkleRight"]
     >>> from skpose import KINECT20
     >>> mocap = (t_m - 1.5, {n: lab[:, KINECT20.index(n)] for n in names})
-    >>> X, y, good, report = pair_recordings((t, swing.X), mocap)
+    >>> X, y, good, report = pair_recordings((t, swing.X), mocap, rate_range=(1, 1))
     >>> X.shape, y.shape
     ((..., 80), (..., 60))
-    >>> round(report.offset, 1), round(report.rotation_deg)
-    (1.5, 40)
+    >>> abs(report.offset - 1.5) < 1 / 30      # within a tracker frame
+    True
+    >>> round(report.rotation_deg)
+    37
+
+    The rotation is 3 degrees off, not for want of data: with the exact
+    skeleton as the tracker it comes out at 40.0. One 9-second swing is
+    short, and the simulated tracker's errors depend on the pose, so they
+    tilt the fit; over ten such swings the error ranged from 2 to 14 degrees.
+    Longer recordings with varied poses pin it down
+    (``benchmarks/paired.py``: four swings a session).
     >>> int(np.isfinite(y[0]).sum())      # 12 joints x 3 known, the rest NaN
     36
     """
@@ -505,6 +515,8 @@ def pair_recordings(
 
         def cost(q):
             off, r = offset + q[0] * dt, rate * (1 + q[1] * 1e-4)
+            if not lo - 1e-12 <= r <= hi + 1e-12:
+                return np.inf
             rr, m2 = resampled(off, r)
             if len(rr) < 0.5 * len(rows):
                 return np.inf
