@@ -79,6 +79,9 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
     leaf_table_ : LeafTable
         The stacked leaf means of all trees.
     skeleton_ : Skeleton
+    unknown_joints_ : ndarray of shape (n_joints,) of bool
+        Joints without ground truth in any training row (NaN in ``y``);
+        predicted as the tracker gave them (zero offset).
     n_features_in_ : int
     feature_importances_ : ndarray of shape (n_features,)
         Impurity importances of the H(ST) features (names from

@@ -39,6 +39,9 @@ class NearestExemplarRegressor(_BaseOffsetRegressor):
     regressor_ : Pipeline
         SkeletonNormalizer followed by the fitted KNeighborsRegressor.
     skeleton_ : Skeleton
+    unknown_joints_ : ndarray of shape (n_joints,) of bool
+        Joints without ground truth in any training row (NaN in ``y``);
+        predicted as the tracker gave them.
     n_features_in_ : int
 
     Examples

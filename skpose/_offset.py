@@ -154,6 +154,10 @@ class _BaseOffsetRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, Regressor
             D[unknown.reshape(len(batch), -1)] = np.nan
         D, known = fill_unknown_targets(D)
         self.skeleton_ = sk
+        # a joint no row knows: predicted as the tracker gave it, whatever the target kind
+        # (a filled 0 is "no correction" only for offsets; for hip-centred or exemplar
+        # targets it would put the joint at the hip or at an exemplar's tracker joint)
+        self.unknown_joints_ = ~np.isfinite(y.reshape(len(batch), sk.n_joints, 3)).all(axis=2).any(axis=0)
         self._fit_regressor(batch, D, known)
         return self
 
@@ -169,6 +173,10 @@ class _BaseOffsetRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, Regressor
         out = decode_target(
             self._target_kind(), shaped, batch.reference, batch.rows.positions, batch.scale
         )
+        never = getattr(self, "unknown_joints_", None)  # None: a model saved before it existed
+        if never is not None and never.any():
+            tracker = batch.rows.positions[:, never].reshape((n,) + (1,) * (shaped.ndim - 3) + (-1, 3))
+            out[..., never, :] = tracker
         return out.reshape(values.shape[:-1] + (sk.n_position_columns,))
 
     def predict(self, X):
@@ -259,6 +267,9 @@ class OffsetRegressor(_BaseOffsetRegressor):
     regressor_ : estimator
         The fitted clone of ``regressor``.
     skeleton_ : Skeleton
+    unknown_joints_ : ndarray of shape (n_joints,) of bool
+        Joints without ground truth in any training row (NaN in ``y``);
+        predicted as the tracker gave them.
     n_features_in_ : int
 
     See Also

@@ -176,6 +176,23 @@ def test_unknown_joint_does_not_change_the_others(gaps_data):
     np.testing.assert_allclose(a[:, ~others], test.X[:, 3 * head : 3 * head + 3])
 
 
+@pytest.mark.parametrize(
+    "make",
+    [baselines.ksys_regressor, lambda: baselines.rfra_regressor(4, random_state=0), baselines.knn_regressor],
+    ids=["ksys-exemplar", "rfra-absolute", "knn-offset"],
+)
+def test_never_known_joint_is_the_trackers_for_every_target_kind(gaps_data, make):
+    # a filled 0 is "no correction" only for offset targets; exemplar and
+    # absolute targets once put such a joint up to 50 cm from the tracker's
+    train, test = gaps_data
+    head = KINECT20.index("Head")
+    model = make().fit(train.X[:300], _without(train.y[:300], [head]))
+    assert model.unknown_joints_.tolist() == [j == head for j in range(20)]
+    pred = model.predict(test.X[:40])
+    np.testing.assert_array_equal(pred[:, 3 * head : 3 * head + 3], test.X[:40, 3 * head : 3 * head + 3])
+    assert np.isfinite(pred).all()
+
+
 def test_partly_missing_joint_not_biased_to_zero_offset(gaps_data):
     train, test = gaps_data
     legs = [KINECT20.index(n) for n in ("KneeLeft", "AnkleLeft", "KneeRight", "AnkleRight")]
@@ -206,12 +223,14 @@ def test_partly_missing_joint_not_biased_to_zero_offset(gaps_data):
         baselines.ksys_regressor,
         lambda: baselines.rfra_regressor(4, random_state=0),
         lambda: baselines.knn_regressor(),
+        lambda: baselines.gpr_regressor(random_state=0),
+        lambda: baselines.svr_regressor(),
     ],
 )
 def test_estimators_accept_nan_targets(gaps_data, make):
     train, test = gaps_data
     y = _without(train.y, [0, 1, 2, 3, 7, 11, 15, 19])
-    pred = make().fit(train.X[:400], y[:400]).predict(test.X[:50])
+    pred = make().fit(train.X[:200], y[:200]).predict(test.X[:50])
     assert pred.shape == (50, 60) and np.isfinite(pred).all()
 
 
