@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from sklearn.ensemble import RandomForestRegressor
 
 from ._compact import compact_trees, restore_trees
@@ -78,6 +79,9 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
     leaf_table_ : LeafTable
         The stacked leaf means of all trees.
     skeleton_ : Skeleton
+    unknown_joints_ : ndarray of shape (n_joints,) of bool
+        Joints without ground truth in any training row (NaN in ``y``);
+        predicted as the tracker gave them (zero offset).
     n_features_in_ : int
     feature_importances_ : ndarray of shape (n_features,)
         Impurity importances of the H(ST) features (names from
@@ -140,13 +144,15 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         self.random_state = random_state
         self.verbose = verbose
 
-    def _fit_regressor(self, batch, D):
+    def _fit_regressor(self, batch, D, known=None):
         self.normalizer_ = SkeletonNormalizer(
             skeleton=self.skeleton, include_confidence=self.include_confidence
         ).fit(batch.X)
         features = self.normalizer_._features(batch.rows)
         params = {k: getattr(self, k) for k in _FOREST_PARAMS}
         self.forest_ = RandomForestRegressor(**params).fit(features, D)
+        if known is not None:
+            known_leaf_means(self.forest_, features, D, known)
         self._rebuild_derived()
 
     def _regress(self, batch):
@@ -180,6 +186,55 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         if trees is not None:
             restore_trees(state["forest_"], trees)
         super().__setstate__(state)
+
+
+def known_leaf_means(forest, features, D, known, min_known=None):
+    """Each leaf's value per output: the mean over its (in-bag) rows whose target is known.
+
+    The trees were grown on ``D`` with unknown entries filled by the output's
+    mean known value (so an unknown entry never pulls a split or a leaf
+    toward "no correction"). A leaf where fewer than ``min_known`` rows
+    (default: the forest's ``min_samples_leaf``, as a count) know an output
+    takes, for that output, the known mean of its nearest ancestor node that
+    has that many -- the same neighbourhood a tree grown only on the rows
+    that know the output would have ended in. Outputs known everywhere keep
+    exactly the leaf means scikit-learn computed. Written into the trees, so
+    every reader of leaf values (predict, candidates, persistence, export)
+    sees them.
+    """
+    if min_known is None:
+        leaf = forest.min_samples_leaf
+        min_known = leaf if isinstance(leaf, (int, np.integer)) else max(1, int(np.ceil(leaf * len(D))))
+    counts_known = known.sum(axis=0)
+    fill = np.where(counts_known > 0, np.where(known, D, 0.0).sum(axis=0) / np.maximum(counts_known, 1), 0.0)
+    partial = np.flatnonzero(~known.all(axis=0))
+    Dk = np.where(known, D, 0.0)[:, partial]
+    K = known[:, partial].astype(np.float64)
+    # in-bag rows of each tree, with their bootstrap multiplicity (public since scikit-learn 1.4)
+    samples = forest.estimators_samples_ if forest.bootstrap else [slice(None)] * len(forest.estimators_)
+    for tree, rows in zip(forest.estimators_, samples):
+        t = tree.tree_
+        w = np.bincount(np.arange(len(D))[rows], minlength=len(D)).astype(np.float64)
+        # every node's sums over the in-bag rows passing through it
+        path = tree.decision_path(features).T.tocsr()
+        num = np.asarray(path @ (Dk * w[:, None]))
+        den = np.asarray(path @ (K * w[:, None]))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            own = num / den
+        node_value = np.empty_like(num)
+        node_value[0] = np.where(den[0] > 0, own[0], fill[partial])
+        frontier = np.array([0])
+        while frontier.size:  # top-down, one depth level at a time
+            inner = frontier[t.children_left[frontier] >= 0]
+            kids = np.concatenate([t.children_left[inner], t.children_right[inner]])
+            parents = np.concatenate([inner, inner])
+            node_value[kids] = np.where(den[kids] >= min_known, own[kids], node_value[parents])
+            frontier = kids
+        used = np.flatnonzero(t.children_left < 0)
+        value = t.value  # a view of the tree's buffer: writes go into the tree
+        value[np.ix_(used, partial, [0])] = node_value[used][..., None]
+        if not np.allclose(t.value[used][:, partial, 0], node_value[used]):
+            raise RuntimeError("scikit-learn's tree values are not writable in place; cannot apply NaN targets.")
 
 
 def default_estimator(estimator):

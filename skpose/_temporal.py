@@ -16,6 +16,7 @@ from sklearn.utils.metadata_routing import (
     _routing_enabled,
     process_routing,
 )
+from sklearn.utils import check_array, check_consistent_length
 from sklearn.utils.validation import has_fit_parameter, validate_data
 
 from ._bones import length_keeper
@@ -248,9 +249,12 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         self._input_skeleton = skeleton_of(self._base())
         X = conform_skeleton_input(self, X, self._input_skeleton, reset=True)
         y = skeleton_targets(y)
-        X, y = validate_data(
-            self, X, y, multi_output=True, y_numeric=True, dtype=np.float64, ensure_all_finite="allow-nan"
-        )
+        # NaN in y is ground truth with gaps: the wrapped estimator says whether it learns from them
+        if y is None:
+            validate_data(self, X, y)  # scikit-learn's "requires y" error
+        X = validate_data(self, X, dtype=np.float64, ensure_all_finite="allow-nan")
+        y = check_array(y, ensure_all_finite="allow-nan", ensure_2d=False, dtype=np.float64, input_name="y")
+        check_consistent_length(X, y)
         check_groups(groups, X.shape[0])
         warn_if_unrouted(self, groups, "fit")
         if bounds is not None:
@@ -320,10 +324,11 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         seqs = [rows for rows in sequence_indices(g) if rows.size > 1]
         if not seqs:
             return 1.0, alpha
-        v2 = np.mean(np.concatenate([np.sum(np.diff(Y[r], axis=0) ** 2, axis=1) for r in seqs]))
+        # over the known coordinates only (ground truth with gaps)
+        v2 = np.mean(np.concatenate([np.nansum(np.diff(Y[r], axis=0) ** 2, axis=1) for r in seqs]))
         C, scale = self._out_of_fold_candidates(X, y, g, params)
         per_frame = mean_over_candidates(C)
-        r = float(np.mean(np.sum((per_frame - Y) ** 2, axis=1)))
+        r = float(np.mean(np.nansum((per_frame - Y) ** 2, axis=1)))
         unit = float(np.median(world_unit(scale)))
         if alpha >= 1.0:
             return 1.0, alpha  # no temporal term to weigh
