@@ -291,8 +291,11 @@ def bone_length_cv(X, groups=None, *, skeleton="kinect20", average=True):
     return float(table.mean()) if average else table
 
 
-def _motion(values, skeleton, name):
-    """Skeleton rows/arrays as (n, J, 3) positions, tags (n,) or (n, 1) as (n, 1, 1)."""
+def _motion(values, skeleton, name, allow_nan=False):
+    """Skeleton rows/arrays as (n, J, 3) positions, tags (n,) or (n, 1) as (n, 1, 1).
+
+    ``allow_nan``: ground truth with gaps (NaN joints are skipped by the caller).
+    """
     arr = np.asarray(values, dtype=np.float64)
     if arr.ndim == 1 or (arr.ndim == 2 and arr.shape[1] == 1):
         arr = arr.reshape(-1, 1, 1)
@@ -300,15 +303,17 @@ def _motion(values, skeleton, name):
         arr = check_positions(arr, skeleton, name=name)
     if arr.shape[0] == 0:
         raise ValueError(f"Found empty {name}: at least one frame is needed.")
-    if not np.all(np.isfinite(arr)):
+    if np.any(np.isinf(arr)) or (not allow_nan and np.any(np.isnan(arr))):
         raise ValueError(f"{name} must not contain NaN or infinite values.")
     return arr
 
 
 def _motion_pair(y_true, y_pred, skeleton):
-    a, b = _motion(y_true, skeleton, "y_true"), _motion(y_pred, skeleton, "y_pred")
+    a, b = _motion(y_true, skeleton, "y_true", allow_nan=True), _motion(y_pred, skeleton, "y_pred")
     if a.shape != b.shape:
         raise ValueError(f"y_true has shape {a.shape} but y_pred has {b.shape} (frames, joints, axes).")
+    if not np.any(np.isfinite(a)):
+        raise ValueError("y_true has no known joint (all NaN): there is nothing to compare with.")
     return a, b
 
 
@@ -340,7 +345,8 @@ def acceleration_error(y_true, y_pred, *, groups=None, skeleton="kinect20"):
     Parameters
     ----------
     y_true, y_pred : array-like of shape (n_frames,), (n_frames, 3 J) or (n_frames, J, 3)
-        Tags or skeletons.
+        Tags or skeletons. NaN in ``y_true`` marks a joint without ground
+        truth, which is skipped.
     groups : array-like of shape (n_frames,), default=None
         Sequence id of each row (rows of a sequence in time order); ``None``
         means one sequence. Sequences of fewer than 3 frames are skipped.
@@ -360,7 +366,10 @@ def acceleration_error(y_true, y_pred, *, groups=None, skeleton="kinect20"):
     """
     a, b = _motion_pair(y_true, y_pred, skeleton)
     seqs = _sequences(groups, a.shape[0], 2, "acceleration_error")
-    return float(np.mean(_difference_norms(b - a, seqs, 2)))
+    norms = _difference_norms(b - a, seqs, 2)
+    if not np.any(np.isfinite(norms)):
+        raise ValueError("acceleration_error: no joint is known in 3 consecutive frames of y_true.")
+    return float(np.nanmean(norms))  # joints without ground truth (NaN) are skipped
 
 
 @fill_doc
@@ -413,7 +422,8 @@ def lag_frames(y_true, y_pred, *, groups=None, skeleton="kinect20", max_lag=10):
     Parameters
     ----------
     y_true, y_pred : array-like of shape (n_frames,), (n_frames, 3 J) or (n_frames, J, 3)
-        Tags or skeletons.
+        Tags or skeletons. NaN in ``y_true`` marks a joint without ground
+        truth, which is skipped.
     groups : array-like of shape (n_frames,), default=None
         Sequence id of each row; ``None`` means one sequence.
     %(skeleton)s
@@ -437,7 +447,7 @@ def lag_frames(y_true, y_pred, *, groups=None, skeleton="kinect20", max_lag=10):
     seqs = _sequences(groups, a.shape[0], 2, "lag_frames")
     va = [np.diff(a[rows], axis=0) for rows in seqs]
     vb = [np.diff(b[rows], axis=0) for rows in seqs]
-    if not any(np.any(v != 0) for v in va):
+    if not any(np.any(np.nan_to_num(v) != 0) for v in va):
         raise ValueError("lag_frames: y_true does not move, so no time shift aligns anything.")
     shifts = np.arange(-max_lag, max_lag + 1)
     total = np.zeros(shifts.size)
@@ -448,8 +458,9 @@ def lag_frames(y_true, y_pred, *, groups=None, skeleton="kinect20", max_lag=10):
             if abs(s) >= m:
                 continue
             d = v[s:] - u[: m - s] if s >= 0 else v[: m + s] - u[-s:]
-            total[k] += np.sum(d * d)
-            count[k] += d.shape[0]
+            # per known joint velocity: joints without ground truth (NaN) are skipped
+            total[k] += np.nansum(d * d)
+            count[k] += np.count_nonzero(np.isfinite(d[..., 0]))
     E = np.divide(total, count, out=np.full(shifts.size, np.inf), where=count > 0)
     k = int(np.argmin(E))
     lag = float(shifts[k])

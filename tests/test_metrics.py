@@ -133,6 +133,24 @@ def test_lag_frames_per_sequence():
     assert lag_frames(truth, out, groups=g) == pytest.approx(2.0, abs=0.02)
 
 
+def test_motion_metrics_skip_joints_without_ground_truth():
+    t = np.arange(60.0)
+    truth = _skeleton_path(np.sin(t / 5.0))
+    out = _skeleton_path(np.sin((t - 2.0) / 5.0))
+    out[:, 7] += np.linspace(0.0, 30.0, t.size)[:, None] ** 2  # joint 7 is wildly wrong...
+    gaps = truth.copy()
+    gaps[:, 7] = np.nan  # ...but has no ground truth, so it is not scored
+    keep = np.delete(np.arange(20), 7)
+    expected = np.mean(np.linalg.norm(np.diff(out - truth, n=2, axis=0)[:, keep], axis=-1))
+    assert acceleration_error(gaps, out) == pytest.approx(expected)
+    assert acceleration_error(truth, out) > 3 * expected  # scored, joint 7 dominates
+    assert lag_frames(gaps, out) == pytest.approx(2.0, abs=0.05)
+    with pytest.raises(ValueError, match="no known joint"):
+        acceleration_error(np.full_like(truth, np.nan), out)
+    with pytest.raises(ValueError, match="NaN"):
+        acceleration_error(truth, gaps)  # the output must be complete
+
+
 def test_motion_metrics_refuse_bad_input():
     t = np.arange(10.0)
     with pytest.raises(ValueError, match="does not move"):
