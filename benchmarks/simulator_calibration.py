@@ -41,8 +41,11 @@ from skpose.datasets import (
     make_swings,
     read_kinect_sdk_text,
     read_msr_action3d,
+    camera_tilt,
+    level_sensor,
     read_utkinect_labels,
     tracker_gap,
+    tracker_geometry,
 )
 from skpose.metrics import bone_length_cv, mean_sum_joint_error, per_joint_error
 
@@ -171,6 +174,84 @@ def utk_segments():
                 rows.append(data.X[keep])
     step = int(np.median(np.concatenate(steps)))
     return np.concatenate(rows), np.repeat(np.arange(len(rows)), [len(r) for r in rows]), step
+
+
+# UTKinect segments in which the person stands upright (camera_tilt's frames) and walks.
+UTK_STANDING = ("waveHands", "clapHands")
+UTK_WALKING = ("walk", "carry")
+
+
+def _segments(data, labels, actions):
+    keep = np.zeros(len(data.X), dtype=bool)
+    for action in actions:
+        span = labels[data.sequence].get(action)
+        if span is not None:
+            keep |= (data.frame_ids >= span[0]) & (data.frame_ids <= span[1])
+    return keep & data.tracked
+
+
+def _walk_slope(hip):
+    """Tilt (deg, as Camera.tilt) from the plane of the hip centre's track: robust fit of height on depth and x."""
+    A = np.c_[np.ones(len(hip)), hip[:, 2], hip[:, 0]]
+    w = np.ones(len(hip))
+    for _ in range(30):
+        coef = np.linalg.lstsq(A * w[:, None], hip[:, 1] * w, rcond=None)[0]
+        r = hip[:, 1] - A @ coef
+        w = np.sqrt(1.0 / np.maximum(1.0, np.abs(r) / (1.5 * (1.4826 * np.median(np.abs(r)) + 1e-4))))
+    # A sensor looking down sees the floor (and a walking person's hips) rise with depth.
+    return -float(np.degrees(np.arctan(coef[1])))
+
+
+def sensor_tilts():
+    """Each real file's sensor tilt and roll, and the UTKinect frames levelled (rows, segment ids).
+
+    UTKinect: :func:`camera_tilt` over the standing segments, checked against
+    the slope of the hip centre's track while walking; MSR Action3D: over the
+    first and last tenth of each take (standing before and after the action).
+    """
+    folder = REAL_DATA / "utkinect"
+    labels = read_utkinect_labels(folder / "actionLabel.txt")
+    rows, utk = [], {}
+    for name, _, data in _tracked(read_kinect_sdk_text, sorted(folder.glob("joints_*.txt"))):
+        t = camera_tilt(data.X, frames=_segments(data, labels, UTK_STANDING))
+        walk = data.X[_segments(data, labels, UTK_WALKING), :60].reshape(-1, 20, 3)[:, KINECT20.index("HipCenter")]
+        utk[data.sequence] = t
+        rows.append([data.sequence, t.tilt, t.roll, _walk_slope(walk), np.ptp(walk[:, 2])])
+    msr = {}
+    for name, X, _ in _tracked(read_msr_action3d, sorted((REAL_DATA / "msr_action3d").glob("*_skeleton3D.txt"))):
+        k = max(3, len(X) // 10)
+        msr[name[:11]] = camera_tilt(np.vstack([X[:k], X[-k:]])).tilt
+    tilt = np.array([r[1] for r in rows])
+    walk = np.array([r[3] for r in rows])
+    by_action = [[a, len(v), np.median(v), np.min(v), np.max(v)] for a in ("a06", "a17", "a18", "a19", "a20")
+                 for v in [np.array([t for n, t in msr.items() if n.startswith(a)])]]
+    every = np.array(list(msr.values()))
+    by_action.append(["all", len(every), np.median(every), np.min(every), np.max(every)])
+    text = "\n\n".join([
+        table(["UTKinect file", "tilt standing (deg)", "roll (deg)", "tilt from walking", "walk depth range (m)"],
+              rows, ["{}", "{:+.1f}", "{:+.1f}", "{:+.1f}", "{:.2f}"]),
+        f"UTKinect: median tilt {np.median(tilt):+.1f} deg standing ({tilt.min():+.1f} to {tilt.max():+.1f}), "
+        f"{np.median(walk):+.1f} from walking; median abs(roll) "
+        f"{np.median(np.abs([r[2] for r in rows])):.1f} deg",
+        table(["MSR Action3D action", "takes", "median tilt (deg)", "min", "max"], by_action,
+              ["{}", "{:d}", "{:+.1f}", "{:+.1f}", "{:+.1f}"]),
+    ])
+    return text, utk, msr
+
+
+def levelled_geometry(utk_tilts, n_sequences, seed):
+    """Trunk geometry of UTKinect (levelled) against the profile's generated lifts and throws."""
+    folder = REAL_DATA / "utkinect"
+    parts = []
+    for _, X, data in _tracked(read_kinect_sdk_text, sorted(folder.glob("joints_*.txt"))):
+        t = utk_tilts[data.sequence]
+        parts.append(level_sensor(X, t.tilt, t.roll))
+    real = tracker_geometry(np.vstack(parts))
+    X, _, _ = generated_like("kinect-sdk-v1", n_sequences, seed)
+    gen = tracker_geometry(X)
+    rows = [[k, real[k], gen[k], 100 * (gen[k] - real[k])] for k in real]
+    return table(["geometry (m), all UTKinect frames", "real", "kinect-sdk-v1", "diff (cm)"], rows,
+                 ["{}", "{:.3f}", "{:.3f}", "{:+.1f}"])
 
 
 def generated_like(profile, n_sequences, seed, step=1):
@@ -411,6 +492,11 @@ def main(argv=None):
     if not (REAL_DATA / "msr_action3d").exists() or not (REAL_DATA / "utkinect").exists():
         print(f"\nNo real recordings at {REAL_DATA}: gap reports skipped.")
         return
+    print("\nSensor tilt of the real files (negative: looking down)\n")
+    text, utk_tilts, _ = sensor_tilts()
+    print(text)
+    print()
+    print(levelled_geometry(utk_tilts, 20, args.seed))
     start = time.perf_counter()
     gaps = gap_reports(args.gap_sequences, args.seed)
     print(f"\nGap reports against the real trackers ({time.perf_counter() - start:.0f} s)")

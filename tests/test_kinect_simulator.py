@@ -220,8 +220,10 @@ def test_joints_out_of_view_are_inferred_and_clamped():
     X = simulate_kinect(_still(10), cam, random_state=0)
     est, conf = unflatten_skeleton(X)
     assert np.all(conf[:, J("Head")] == 0) and np.all(conf[:, J("AnkleLeft")] == 0)
-    tan_v = np.tan(np.deg2rad(43.0 / 2))
+    # extrapolated a little past the edge, as real trackers do, but not without bound
+    tan_v = np.tan(np.deg2rad(43.0 / 2 + 8.0))
     assert np.all(np.abs(est[..., 1]) <= tan_v * est[..., 2] + 1e-9)
+    assert np.any(np.abs(est[..., 1]) > np.tan(np.deg2rad(43.0 / 2)) * est[..., 2])
 
 
 # -- realism of the tracker output ---------------------------------------------------

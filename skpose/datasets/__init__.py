@@ -9,7 +9,8 @@ One module per source, as in :mod:`sklearn.datasets`:
   (``_kinect``) with its :data:`TRACKERS` profiles (``_trackers``),
   :func:`load_paper_splits` (``_splits``), :class:`Camera` (``_camera``);
 * how far generated tracker output is from a real tracker's: :func:`tracker_gap`,
-  :func:`tracker_geometry` (``_gap``);
+  :func:`tracker_geometry` (``_gap``); a real sensor's tilt from its recordings and the same
+  frames seen level: :func:`camera_tilt`, :func:`level_sensor` (``_level``);
 * tracker text files: :func:`read_msr_action3d`, :func:`read_kinect_sdk_text`,
   :func:`write_kinect_sdk_text`, :func:`read_utkinect_labels` (``_tracker_text``),
   :func:`read_kinect_v2_text` (``_kinect_v2``);
@@ -30,6 +31,7 @@ from ._csv import read_csv, write_csv
 from ._gap import tracker_gap, tracker_geometry
 from ._generator import make_swings
 from ._kinect import simulate_kinect
+from ._level import camera_tilt, level_sensor
 from ._kinect_v2 import KINECT_V2_JOINT_ORDER, read_kinect_v2_text
 from ._mocap import CMU_JOINT_MAP, GEARS_REQUIRED_MARKERS, gears_joint_centers, read_bvh, read_c3d
 from ._placement import resample, to_sensor_space
@@ -49,6 +51,7 @@ __all__ = [
     "AZURE_CONFIDENCE_LEVELS",
     "CMU_JOINT_MAP",
     "Camera",
+    "camera_tilt",
     "GEARS_REQUIRED_MARKERS",
     "KINECT_V2_JOINT_ORDER",
     "MSR_JOINT_ORDER",
@@ -56,6 +59,7 @@ __all__ = [
     "TRAINING_DATA_VERSION",
     "gears_joint_centers",
     "load_paper_splits",
+    "level_sensor",
     "load_training_data",
     "make_swings",
     "read_azure_kinect_json",

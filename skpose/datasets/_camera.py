@@ -101,17 +101,34 @@ class Camera:
 # A player stands roughly in front of the sensor, not exactly on its axis (the
 # MSR Action3D performers stand 0.1-0.3 m off it, the UTKinect ones up to 0.7 m).
 _LATERAL_RANGE = (-0.45, 0.45)
+# A person framing themselves aims the sensor at their middle: its axis meets
+# the person at this share of their stature, give or take _AIM_SD metres.
+_AIM_SHARE, _AIM_SD = 0.55, 0.05
 
 
-def sample_camera(rng, person_height, view_range, distance_range, height_range):
-    """A random sensor placement, tilted to frame the person's torso as a player would."""
+def sample_camera(rng, person_height, view_range, distance_range, height_range, tilt_range=None):
+    """A random sensor placement that frames the person's torso, as one sets up a sensor at home.
+
+    With ``tilt_range`` and no ``height_range``, the tilt is drawn and the
+    height follows from aiming the sensor's axis at the person's middle (a
+    sensor looking down sits higher: the real UTKinect and MSR Action3D
+    sensors look down 7-10 degrees from about 1.3 m). With ``height_range``
+    and no ``tilt_range``, the height is drawn and the tilt aims; with both,
+    both are drawn independently.
+    """
     distance = rng.uniform(*distance_range)
-    height = rng.uniform(*height_range)
-    aim = np.degrees(np.arctan2(0.55 * person_height - height, distance))
-    return Camera(
-        view_angle=rng.uniform(*view_range),
-        distance=distance,
-        height=height,
-        tilt=aim + rng.normal(0.0, 2.0),
-        lateral=rng.uniform(*_LATERAL_RANGE),
-    )
+    if tilt_range is None:
+        # The draws in the order of the aimed-tilt generator before tilt_range existed (same takes).
+        height = rng.uniform(*height_range)
+        view_angle = rng.uniform(*view_range)
+        tilt = np.degrees(np.arctan2(_AIM_SHARE * person_height - height, distance)) + rng.normal(0.0, 2.0)
+    else:
+        tilt = rng.uniform(*tilt_range)
+        if height_range is None:
+            aim = _AIM_SHARE * person_height + rng.normal(0.0, _AIM_SD)
+            height = aim - distance * np.tan(np.radians(tilt))
+        else:
+            height = rng.uniform(*height_range)
+        view_angle = rng.uniform(*view_range)
+    return Camera(view_angle=view_angle, distance=distance, height=height, tilt=tilt,
+                  lateral=rng.uniform(*_LATERAL_RANGE))

@@ -41,7 +41,8 @@ def _describe(action, n_sequences, n_frames, n_subjects):
     "hold_after": PAIR,
     "view_range": PAIR,
     "distance_range": PAIR,
-    "camera_height_range": PAIR,
+    "camera_height_range": [*PAIR, None],
+    "camera_tilt_range": [*PAIR, None],
     "height_range": PAIR,
     "frame_rate": POSITIVE,
     "from_standing": [Interval(Real, 0, 1, closed="both")],
@@ -60,6 +61,7 @@ def make_swings(
     view_range=Settings.view_range,
     distance_range=Settings.distance_range,
     camera_height_range=Settings.camera_height_range,
+    camera_tilt_range=Settings.camera_tilt_range,
     height_range=Settings.height_range,
     frame_rate=Settings.frame_rate,
     from_standing=Settings.from_standing,
@@ -100,8 +102,20 @@ def make_swings(
         Range of the person's yaw relative to the sensor, degrees (paper Sec. 2).
     distance_range : (float, float), default=(2.0, 3.5)
         Sensor-to-person distance, metres.
-    camera_height_range : (float, float), default=(0.7, 1.3)
-        Sensor height above the floor, metres.
+    camera_height_range : (float, float) or None, default=None
+        Sensor height above the floor, metres. ``None``: the height that
+        aims the tilted sensor at the person's middle (55 % of their
+        stature, give or take 5 cm), as someone framing themselves sets it
+        up -- about 1.3 m for a 9 degree downward tilt at 2.5 m.
+    camera_tilt_range : (float, float) or None, default=(-13, -5)
+        Upward pitch of the sensor in degrees (negative: looking down), see
+        :class:`Camera`. The default matches the real recordings, whose
+        sensors look down: 7-10.5 degrees in the 20 UTKinect files
+        (median 9), 2.5-10 in MSR Action3D (median 8.5), estimated with
+        :func:`~skpose.datasets.camera_tilt`. ``None``: the tilt aims the sensor at the
+        person's middle from a height drawn from ``camera_height_range``
+        (the generator before the tilt was calibrated, a level sensor
+        give or take 7 degrees, with ``camera_height_range=(0.7, 1.3)``).
     height_range : (float, float), default=(1.50, 1.95)
         Performers' statures, metres.
     frame_rate : float, default=30.0
@@ -160,6 +174,9 @@ def make_swings(
         n_subjects = math.ceil(n_sequences / 4)
     if n_subjects > n_sequences:
         raise ValueError(f"n_subjects ({n_subjects}) cannot exceed n_sequences ({n_sequences}).")
+    if camera_height_range is None and camera_tilt_range is None:
+        raise ValueError("Give camera_height_range or camera_tilt_range (or both): with neither, the "
+                         "sensor's placement is not defined.")
     settings = Settings(
         n_subjects=n_subjects,
         left_handed=float(left_handed),
@@ -167,7 +184,10 @@ def make_swings(
         hold_after=check_pair(hold_after, "hold_after", 0.0, 600.0),
         view_range=check_pair(view_range, "view_range", -180.0, 180.0),
         distance_range=check_pair(distance_range, "distance_range", 0.8, 8.0),
-        camera_height_range=check_pair(camera_height_range, "camera_height_range", 0.0, 3.0),
+        camera_height_range=None if camera_height_range is None else
+        check_pair(camera_height_range, "camera_height_range", 0.0, 3.0),
+        camera_tilt_range=None if camera_tilt_range is None else
+        check_pair(camera_tilt_range, "camera_tilt_range", -60.0, 60.0),
         height_range=check_pair(height_range, "height_range", 1.0, 2.3),
         frame_rate=float(frame_rate),
         from_standing=float(from_standing),

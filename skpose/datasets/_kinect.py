@@ -15,7 +15,8 @@ inhomogeneous bias of Shen et al. (2012) -- with a smaller random part:
   depth: both are reported near one point, dominated by the hand nearer the
   sensor, so in side views the far hand takes the near hand's place.
 * **Out of view and on the floor.** Joints outside the 57 x 43 degree field of
-  view are inferred and clamped to its edge; feet touching the floor merge with
+  view are inferred and kept within 8 degrees of its edge (extrapolated
+  from the body, not pinned to the edge); feet touching the floor merge with
   it and are inferred too, reported too close to the ankle.
 * **Definition offsets.** A tracker's joint centres are not a motion-capture
   system's (its hip centre sits higher, its hands further out, ...): fixed
@@ -100,6 +101,8 @@ _FLICKER = 0.08
 _FLICKER_SIGMA_FRAMES = 1.5
 # Feet closer than this to the floor merge with it.
 _FOOT_ON_FLOOR = 0.10
+# How far past the field of view's edge a tracker still places a joint, degrees.
+_BEYOND_VIEW = 8.0
 # A graded confidence drops by this much (before clipping) for a fully hidden joint.
 _GRADED_OCCLUSION = 3.0
 
@@ -259,8 +262,8 @@ def track(P, floor_normal, floor_offset, sequences, frame_rate, seeds, profile, 
     systematic = est.copy() if profile.rigid_girdles else None
     est += (profile.wander_table * scale[:, None])[..., None] * row("wander")
     sigma_lat = profile.jitter_table * (1.0 + 1.5 * strength)
-    est += sigma_lat[..., None] * row("jitter")
-    est += (profile.depth_noise * P[..., 2] ** 2 * row("depth_noise"))[..., None] * ray
+    est += (profile.steady_table * sigma_lat)[..., None] * row("jitter")
+    est += (profile.steady_table * profile.depth_noise * P[..., 2] ** 2 * row("depth_noise"))[..., None] * ray
     # One blob, one estimate: merged hands share their noise too.
     _merge_hands(est, P, strength, scale)
     if profile.rigid_girdles:
@@ -353,13 +356,21 @@ def _merge_hands(est, P, strength, scale):
 
 
 def _clamp_to_view(est, P):
-    """Clamp estimates into the field of view; return which joints were outside it."""
-    tan_h, tan_v = np.tan(np.deg2rad(np.array(FIELD_OF_VIEW) / 2.0))
+    """Clamp estimates to a little past the field of view; return which joints were outside it.
+
+    A tracker extrapolates a joint it cannot see from the rest of the body
+    rather than pinning it to the image edge: the real UTKinect and MSR
+    Action3D files report feet up to 5.5 degrees below the depth image's
+    lower edge. Estimates are kept within _BEYOND_VIEW degrees of it.
+    """
+    half_h, half_v = np.array(FIELD_OF_VIEW) / 2.0
+    tan_h, tan_v = np.tan(np.deg2rad([half_h, half_v]))
     z = np.maximum(P[..., 2], 1e-6)
     outside = (np.abs(P[..., 0]) > tan_h * z) | (np.abs(P[..., 1]) > tan_v * z)
+    far_h, far_v = np.tan(np.deg2rad([half_h + _BEYOND_VIEW, half_v + _BEYOND_VIEW]))
     ze = np.maximum(est[..., 2], 1e-6)
-    est[..., 0] = np.clip(est[..., 0], -tan_h * ze, tan_h * ze)
-    est[..., 1] = np.clip(est[..., 1], -tan_v * ze, tan_v * ze)
+    est[..., 0] = np.clip(est[..., 0], -far_h * ze, far_h * ze)
+    est[..., 1] = np.clip(est[..., 1], -far_v * ze, far_v * ze)
     return outside
 
 

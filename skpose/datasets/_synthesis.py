@@ -40,7 +40,10 @@ class Settings:
     hold_after: tuple = (1.2, 2.6)
     view_range: tuple = (-120.0, 120.0)
     distance_range: tuple = (2.0, 3.5)
-    camera_height_range: tuple = (0.7, 1.3)
+    # The real sensors look down (UTKinect 7-10.5 degrees, MSR Action3D 2.5-10, median 9 and
+    # 8.5: docs/simulator.rst); their height then follows from framing the person.
+    camera_tilt_range: tuple = (-13.0, -5.0)
+    camera_height_range: tuple = None
     height_range: tuple = (1.50, 1.95)
     frame_rate: float = 30.0
     from_standing: float = 0.5
@@ -104,7 +107,7 @@ def plan_sequences(action, n_sequences, settings, seed, first_subject=0):
         subject = subjects[owner[i]]
         camera = sample_camera(
             rng, subject["body"].height, settings.view_range, settings.distance_range,
-            settings.camera_height_range,
+            settings.camera_height_range, settings.camera_tilt_range,
         )
         # Another take by the same golfer: a third of a new golfer's variation.
         table = action.vary(subject["table"], rng, 0.35, settings.variation)

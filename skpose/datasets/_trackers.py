@@ -70,8 +70,10 @@ class TrackerProfile:
     depth_bias : dict
         ``{joint: metres}`` along the line of sight, deeper positive: how
         far behind the visible surface the tracker places a joint beyond
-        where it should (the feet and ankles come out too deep, merged with
-        the floor behind them).
+        where it should. The built-in profiles need none: the UTKinect
+        knees and feet looked 9 cm too deep only while the sensor's
+        downward tilt was taken for the tracker's (see
+        :func:`~skpose.datasets.camera_tilt`).
     along_bone : dict
         ``{joint: metres}`` along the bone from the joint's parent: where the
         tracker puts a joint further out (or, negative, further in) along its
@@ -91,6 +93,10 @@ class TrackerProfile:
         ``{joint: metres}``: lateral noise of a tracked joint.
     depth_noise : float
         Depth noise coefficient: :math:`\\sigma_z` = ``depth_noise * Z**2``.
+    steady : dict
+        ``{joint: factor}`` scaling both the jitter and the depth noise of a
+        joint (default 1): a tracker that smooths a joint more than the
+        others (the SDK's ankles jitter a third as much as its hip centre).
     noise_sigma_frames : float
         Frame-to-frame correlation of the noise (Gaussian kernel, frames).
     noise_shared : float
@@ -138,9 +144,9 @@ class TrackerProfile:
     >>> sdk = TRACKERS["kinect-sdk-v1"]
     >>> sdk.confidence, TRACKERS["msr-action3d"].confidence
     ('binary', 'graded')
-    >>> mine = dataclasses.replace(sdk, name="sdk-without-depth-bias", depth_bias={})
+    >>> mine = dataclasses.replace(sdk, name="sdk-with-deep-feet", depth_bias={"Foot*": 0.05})
     >>> isinstance(mine, TrackerProfile), float(mine.depth_bias_table.max())
-    (True, 0.0)
+    (True, 0.05)
     """
 
     name: str
@@ -154,6 +160,7 @@ class TrackerProfile:
     wander_sigma_s: float = 0.5
     jitter: dict = field(default_factory=dict)
     depth_noise: float = 1.6e-3
+    steady: dict = field(default_factory=dict)
     noise_sigma_frames: float = 0.7
     noise_shared: float = 0.8
     inferred_drift: float = 0.12
@@ -181,6 +188,7 @@ class TrackerProfile:
             "wander_table": sided(self.wander),
             "person_table": sided(self.person_spread),
             "jitter_table": sided(self.jitter),
+            "steady_table": sided(self.steady, default=1.0),
             "held_table": _bones(self.held_bones),
             "confidence_table": sided(self.confidence_level, width=2) if self.confidence_level else
             np.tile([1.0, 0.0], (KINECT20.n_joints, 1)),
@@ -214,6 +222,9 @@ KINECT_SDK_V1 = TrackerProfile(
         },
         "thorax": {
             "ShoulderCenter": (0.0, 0.013, -0.015),
+            # In the thorax's own frame (no camera tilt in it): the UTKinect Head is
+            # 12-15 degrees ahead of the thorax's up (4-5 cm) standing, walking and
+            # throwing, a generated one 8-13 degrees behind it without this offset.
             "Head": (0.0, 0.02, -0.075),
             "Shoulder*": (0.0, -0.045, 0.0),
         },
@@ -222,11 +233,13 @@ KINECT_SDK_V1 = TrackerProfile(
             "Foot*": (0.0, 0.015, 0.0),
         },
     },
-    depth_bias={"Knee*": 0.085, "Ankle*": 0.095, "Foot*": 0.095},
     # The SDK smooths its output: little frame-to-frame noise, but an error that
     # wanders slowly and differs between people.
     jitter={k: 0.35 * v for k, v in _JITTER.items()},
     depth_noise=0.8e-3,
+    # Its legs are steadier than its trunk: UTKinect's ankles move 0.9-1.1 cm from
+    # one kept frame to the next (median second difference), its hip centre 1.6 cm.
+    steady={"Ankle*": 0.3, "Foot*": 0.6, "Knee*": 0.7, "Hip*": 0.75, "Shoulder*": 0.8},
     wander={"HipCenter": 0.008, "Spine": 0.008, "ShoulderCenter": 0.01, "Head": 0.012,
             "Shoulder*": 0.015, "Elbow*": 0.025, "Wrist*": 0.025, "Hand*": 0.03,
             "Hip*": 0.012, "Knee*": 0.022, "Ankle*": 0.022, "Foot*": 0.015},
