@@ -14,6 +14,9 @@ against its own real files (:func:`skpose.datasets.tracker_gap`):
 
 * ``msr-action3d`` against the 15 MSR Action3D golf swings (a19_s01..s05,
   e01..e03), generated golf at their 15 fps, facing the sensor (+/-30 degrees);
+* the sensor tilt of every real file (:func:`skpose.datasets.camera_tilt`),
+  and the UTKinect placement measures after levelling (the profile describes
+  the tracker, not the sensor);
 * ``kinect-sdk-v1`` against the UTKinect-Action3D segments labelled
   ``pickUp`` and ``throw`` in all 20 files (the generated actions closest to
   them: the box lift and the throw; ``carry`` is mostly walking, which the
@@ -159,11 +162,11 @@ def msr_golf():
     return np.concatenate(rows), np.repeat(np.arange(len(rows)), [len(r) for r in rows])
 
 
-def utk_segments():
-    """UTKinect rows of the UTK_SEGMENTS (rows, segment ids, the files' usual frame-id step)."""
+def utk_segments(with_subjects=False):
+    """UTKinect rows of the UTK_SEGMENTS (rows, segment ids, the files' usual frame-id step[, subject ids])."""
     folder = REAL_DATA / "utkinect"
     labels = read_utkinect_labels(folder / "actionLabel.txt")
-    rows, steps = [], []
+    rows, steps, subjects = [], [], []
     for _, _, data in _tracked(read_kinect_sdk_text, sorted(folder.glob("joints_*.txt"))):
         step = np.diff(data.frame_ids)
         steps.append(step[step > 0])
@@ -172,8 +175,10 @@ def utk_segments():
             if span is not None:
                 keep = data.tracked & (data.frame_ids >= span[0]) & (data.frame_ids <= span[1])
                 rows.append(data.X[keep])
+                subjects.append(np.full(int(keep.sum()), int(data.sequence[1:3])))
     step = int(np.median(np.concatenate(steps)))
-    return np.concatenate(rows), np.repeat(np.arange(len(rows)), [len(r) for r in rows]), step
+    out = np.concatenate(rows), np.repeat(np.arange(len(rows)), [len(r) for r in rows]), step
+    return out + (np.concatenate(subjects),) if with_subjects else out
 
 
 # UTKinect segments in which the person stands upright (camera_tilt's frames) and walks.
@@ -239,19 +244,59 @@ def sensor_tilts():
     return text, utk, msr
 
 
-def levelled_geometry(utk_tilts, n_sequences, seed):
-    """Trunk geometry of UTKinect (levelled) against the profile's generated lifts and throws."""
+def _unit(v):
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def placement(X):
+    """Pose-level placement measures of levelled frames: head ahead of the thorax, thigh and shank lean (deg)."""
+    P = X[:, :60].reshape(-1, 20, 3)
+    j = KINECT20.index
+    right = _unit(P[:, j("ShoulderRight")] - P[:, j("ShoulderLeft")])
+    up = P[:, j("ShoulderCenter")] - P[:, j("Spine")]
+    up = _unit(up - np.sum(up * right, axis=-1, keepdims=True) * right)
+    head = P[:, j("Head")] - P[:, j("ShoulderCenter")]
+    ahead = -np.sum(head * np.cross(right, up), axis=-1)
+    out = [np.median(np.degrees(np.arctan2(ahead, np.sum(head * up, axis=-1)))), 100 * np.median(ahead)]
+    # toward the sensor (-z) positive, in the levelled sensor's frame
+    for a, b in (("Hip", "Knee"), ("Knee", "Ankle")):
+        v = np.concatenate([P[:, j(b + s)] - P[:, j(a + s)] for s in ("Left", "Right")])
+        out.append(np.median(np.degrees(np.arctan2(-v[:, 2], -v[:, 1]))))
+    return out
+
+
+def levelled_placement(utk_tilts, n_sequences, seed):
+    """UTKinect levelled by each file's tilt against generated takes levelled by their cameras' tilt.
+
+    The numbers a tracker profile's offsets are fitted to once the sensor's
+    tilt is taken out: trunk geometry (body frame), the Head's place ahead
+    of the thorax (thorax frame) and the lean of the thigh and shank.
+    """
     folder = REAL_DATA / "utkinect"
-    parts = []
-    for _, X, data in _tracked(read_kinect_sdk_text, sorted(folder.glob("joints_*.txt"))):
+    labels = read_utkinect_labels(folder / "actionLabel.txt")
+    real = {"standing": [], "walk": [], "pickUp": [], "throw": []}
+    for _, _, data in _tracked(read_kinect_sdk_text, sorted(folder.glob("joints_*.txt"))):
         t = utk_tilts[data.sequence]
-        parts.append(level_sensor(X, t.tilt, t.roll))
-    real = tracker_geometry(np.vstack(parts))
-    X, _, _ = generated_like("kinect-sdk-v1", n_sequences, seed)
-    gen = tracker_geometry(X)
-    rows = [[k, real[k], gen[k], 100 * (gen[k] - real[k])] for k in real]
-    return table(["geometry (m), all UTKinect frames", "real", "kinect-sdk-v1", "diff (cm)"], rows,
-                 ["{}", "{:.3f}", "{:.3f}", "{:+.1f}"])
+        for key in real:
+            rows = _segments(data, labels, UTK_STANDING if key == "standing" else (key,))
+            real[key].append(level_sensor(data.X[rows], t.tilt, t.roll))
+    rows = [[f"UTKinect {k}", *placement(np.vstack(v))] for k, v in real.items()]
+    geometry_real = tracker_geometry(np.vstack(real["pickUp"] + real["throw"]))
+    gen_rows = []
+    for action in UTK_ACTIONS:
+        data = make_swings(n_sequences, action, view_range=(-30, 30), random_state=seed)
+        level = np.vstack([level_sensor(data.X[data.groups == g], data.cameras[g].tilt)
+                           for g in np.unique(data.groups)])
+        gen_rows.append(level)
+        rows.append([f"kinect-sdk-v1 {action}", *placement(level)])
+    geometry_gen = tracker_geometry(np.vstack(gen_rows))
+    geo = [[k, geometry_real[k], geometry_gen[k], 100 * (geometry_gen[k] - geometry_real[k])] for k in geometry_real]
+    return "\n\n".join([
+        table(["levelled frames", "Head ahead of thorax (deg)", "(cm)", "thigh lean (deg)", "shank lean (deg)"],
+              rows, ["{}", "{:+.1f}", "{:+.1f}", "{:+.1f}", "{:+.1f}"]),
+        table(["geometry (m): UTKinect pickUp+throw vs generated lift+throw", "real", "kinect-sdk-v1",
+               "diff (cm)"], geo, ["{}", "{:.3f}", "{:.3f}", "{:+.1f}"]),
+    ])
 
 
 def generated_like(profile, n_sequences, seed, step=1):
@@ -270,16 +315,26 @@ def generated_like(profile, n_sequences, seed, step=1):
     return np.concatenate(X), np.concatenate(groups), np.concatenate(subjects)
 
 
+def _real_reference(R, Rg, subject):
+    """The same report for real frames of half the subjects against the other half's (the floor a gap can reach)."""
+    half = subject < np.median(np.unique(subject))
+    return tracker_gap(R[half], R[~half], generated_groups=Rg[~half], generated_subjects=subject[~half],
+                       real_groups=Rg[half])
+
+
 def gap_reports(n_sequences, seed):
-    """The gap report of each profile against its real files."""
+    """The gap report of each profile against its real files, with the real-to-real reference."""
     out = {}
     R, Rg = msr_golf()
     X, g, s = generated_like("msr-action3d", n_sequences, seed)
     out["msr-action3d"] = tracker_gap(R, X, generated_groups=g, generated_subjects=s, real_groups=Rg)
     out["msr-action3d"].confidences = _rates(R[:, 60:]), _rates(X[:, 60:])
-    R, Rg, step = utk_segments()
+    # 15 takes, three per golfer
+    out["msr-action3d"].reference = _real_reference(R, Rg, Rg // 3)
+    R, Rg, step, subject = utk_segments(with_subjects=True)
     X, g, s = generated_like("kinect-sdk-v1", n_sequences // 2, seed, step)
     out["kinect-sdk-v1"] = tracker_gap(R, X, generated_groups=g, generated_subjects=s, real_groups=Rg)
+    out["kinect-sdk-v1"].reference = _real_reference(R, Rg, subject)
     return out
 
 
@@ -289,15 +344,20 @@ def _rates(conf):
 
 def gap_tables(name, gap):
     """reStructuredText tables of one profile's gap report."""
+    ref = gap.reference
     head = (f"{name}: {gap.n_real} real frames, {gap.n_generated} generated. Nearest-neighbour distance in "
             f"H(ST): real->generated {gap.nn_real:.3f}, generated->generated (other performers) "
-            f"{gap.nn_generated:.3f}, ratio {gap.nn_ratio:.2f}; worst bone "
-            f"{gap.bones[int(np.argmax(gap.angle_gap))]} {gap.angle_gap.max():.1f} deg.")
+            f"{gap.nn_generated:.3f}, ratio {gap.nn_ratio:.2f}; angle gaps {gap.angle_gap.min():.1f}-"
+            f"{gap.angle_gap.max():.1f} deg (worst {gap.bones[int(np.argmax(gap.angle_gap))]}). "
+            f"Reference, real frames of half the subjects against the other half's: ratio {ref.nn_ratio:.2f}, "
+            f"angle gaps {ref.angle_gap.min():.1f}-{ref.angle_gap.max():.1f} deg.")
     bones = table(
-        ["bone (to joint)", "angle gap (deg)", "length real (m)", "length gen.", "CV real", "CV gen."],
-        [[b, a, lr, lg, cr, cg] for b, a, lr, lg, cr, cg in zip(
-            gap.bones, gap.angle_gap, gap.length_real, gap.length_generated, gap.cv_real, gap.cv_generated)],
-        ["{}", "{:.1f}", "{:.3f}", "{:.3f}", "{:.3f}", "{:.3f}"],
+        ["bone (to joint)", "angle gap (deg)", "real->real (deg)", "length real (m)", "length gen.", "CV real",
+         "CV gen."],
+        [[b, a, r, lr, lg, cr, cg] for b, a, r, lr, lg, cr, cg in zip(
+            gap.bones, gap.angle_gap, ref.angle_gap, gap.length_real, gap.length_generated, gap.cv_real,
+            gap.cv_generated)],
+        ["{}", "{:.1f}", "{:.1f}", "{:.3f}", "{:.3f}", "{:.3f}", "{:.3f}"],
     )
     jitter = table(["joint", "jitter real (cm)", "jitter gen. (cm)"],
                    [[j, 100 * a, 100 * b] for j, a, b in zip(gap.joints, gap.jitter_real, gap.jitter_generated)],
@@ -496,7 +556,8 @@ def main(argv=None):
     text, utk_tilts, _ = sensor_tilts()
     print(text)
     print()
-    print(levelled_geometry(utk_tilts, 20, args.seed))
+    print("\nWhat the kinect-sdk-v1 offsets are fitted to, with the tilt taken out\n")
+    print(levelled_placement(utk_tilts, 30, args.seed))
     start = time.perf_counter()
     gaps = gap_reports(args.gap_sequences, args.seed)
     print(f"\nGap reports against the real trackers ({time.perf_counter() - start:.0f} s)")

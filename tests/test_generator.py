@@ -218,8 +218,28 @@ def test_view_angles_and_distances_span_the_paper_ranges():
     assert np.all(np.abs(views) <= 120) and np.ptp(views) > 180
     dist = np.array([c.distance for c in data.cameras])
     assert np.all((dist >= 2.0) & (dist <= 3.5))
+    # the sensors look down as the real ones do, from the height that frames the person
+    tilts = np.array([c.tilt for c in data.cameras])
+    assert np.all((tilts >= -13) & (tilts <= -5)) and np.ptp(tilts) > 5
     heights = np.array([c.height for c in data.cameras])
-    assert np.all((heights >= 0.7) & (heights <= 1.3))
+    aim = heights + dist * np.tan(np.radians(tilts))  # where the sensor's axis meets the person
+    assert np.all(np.abs(aim - 0.55 * data.heights) < 0.2)
+    assert 1.1 < np.median(heights) < 1.7
+
+
+def test_camera_tilt_and_height_parameters():
+    kw = dict(hold_before=0.1, hold_after=0.1, random_state=2)
+    level = make_swings(8, camera_tilt_range=(0, 0), **kw)
+    assert all(c.tilt == 0 for c in level.cameras)
+    assert np.allclose([c.height for c in level.cameras], 0.55 * level.heights, atol=0.2)
+    aimed = make_swings(8, camera_tilt_range=None, camera_height_range=(0.7, 1.3), **kw)
+    assert all(0.7 <= c.height <= 1.3 and abs(c.tilt) < 15 for c in aimed.cameras)
+    both = make_swings(8, camera_tilt_range=(-3, -2), camera_height_range=(2.0, 2.1), **kw)
+    assert all(-3 <= c.tilt <= -2 and 2.0 <= c.height <= 2.1 for c in both.cameras)
+    with pytest.raises(ValueError, match="camera_height_range or camera_tilt_range"):
+        make_swings(2, camera_tilt_range=None, **kw)
+    with pytest.raises(ValueError, match="camera_tilt_range"):
+        make_swings(2, camera_tilt_range=(-70, 0), **kw)
 
 
 def test_view_range_is_respected():

@@ -11,10 +11,13 @@ from skpose.datasets import (
     TRACKERS,
     Camera,
     TrackerProfile,
+    camera_tilt,
+    level_sensor,
     load_paper_splits,
     make_swings,
     read_kinect_sdk_text,
     read_msr_action3d,
+    read_utkinect_labels,
     simulate_kinect,
     tracker_gap,
     tracker_geometry,
@@ -185,7 +188,53 @@ def test_gap_rejects_bad_input():
         tracker_gap(frames, frames)
 
 
+# -- the sensor's tilt ------------------------------------------------------------
+
+
+@pytest.mark.parametrize("tilt", [-12.0, -4.0, 6.0])
+def test_camera_tilt_recovers_a_simulated_sensor_and_levels_it(tilt):
+    """Generated standing frames (tracker errors and all): the tilt within 2 degrees, then undone."""
+    gt = np.repeat(STANDING[None], 60, axis=0)
+    cam = Camera(distance=2.6, height=1.4, tilt=tilt)
+    X = simulate_kinect(gt, cam, random_state=3)
+    est = camera_tilt(X)
+    assert abs(est.tilt - tilt) < 2.0 and abs(est.roll) < 2.0 and est.n_frames == 60
+    level = level_sensor(X, est.tilt, est.roll)
+    assert abs(camera_tilt(level).tilt) < 0.05  # medians of angles: not exactly 0
+    assert np.array_equal(level[:, 60:], X[:, 60:])  # confidences untouched
+    # a rotation: bone lengths kept
+    assert np.allclose(bone_length_cv(level, average=False), bone_length_cv(X, average=False))
+
+
+def test_camera_tilt_validates():
+    with pytest.raises(ValueError, match="empty"):
+        camera_tilt(np.zeros((0, 60)))
+    X = np.repeat(STANDING[None], 3, axis=0).reshape(3, 60)
+    with pytest.raises(ValueError, match="empty"):
+        camera_tilt(X, frames=np.zeros(3, dtype=bool))
+    X[:, 3 * J("Head"):3 * J("Head") + 3] = np.nan
+    with pytest.raises(ValueError, match="missing in every frame"):
+        camera_tilt(X)
+    with pytest.raises(TypeError):
+        level_sensor(X, "down")
+
+
 # -- against the real recordings (skipped without ../shared/data) ------------------
+
+
+def test_utkinect_sensor_looks_down():
+    """Every UTKinect file: standing frames give a 7-11 degree downward tilt, as the walking track does."""
+    folder = shared_data("utkinect")
+    labels = read_utkinect_labels(folder / "actionLabel.txt")
+    tilts = []
+    for path in sorted(folder.glob("joints_*.txt")):
+        data = read_kinect_sdk_text(path)
+        keep = np.zeros(len(data.X), dtype=bool)
+        for action in ("waveHands", "clapHands"):
+            first, last = labels[data.sequence][action]
+            keep |= (data.frame_ids >= first) & (data.frame_ids <= last)
+        tilts.append(camera_tilt(data.X, frames=keep & data.tracked).tilt)
+    assert len(tilts) == 20 and np.all((np.array(tilts) > -11) & (np.array(tilts) < -7))
 
 
 def _real(reader, pattern, folder):
