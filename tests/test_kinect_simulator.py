@@ -174,7 +174,7 @@ def test_frontal_under_and_side_over_the_mean_on_a_sample(sample):
 
 def test_mean_per_joint_error_is_calibrated(sample):
     """About 13 cm per joint over +/-120 degree views: the paper's 11.5 cm (msJE 2.3 m)
-    plus the Kinect SDK v1's own joint definitions (its legs 9-10 cm deep, UTKinect)."""
+    plus the Kinect SDK v1's own joint definitions (UTKinect)."""
     err = per_joint_error(sample.y, sample.X)
     assert 0.10 <= err.mean() <= 0.16
     assert 2.0 <= err.sum(axis=1).mean() <= 3.2
@@ -186,14 +186,20 @@ def test_error_is_systematic_not_white_noise(one_swing):
         cam = Camera(view_angle=view)
         gt = cam.to_sensor(one_swing).reshape(-1, 60)
         a, b = (simulate_kinect(one_swing, cam, random_state=s)[:, :60] - gt for s in (1, 2))
-        assert np.corrcoef(a.ravel(), b.ravel())[0, 1] > 0.7
-        # Each call films another person (its own per-person offsets), so not all of it.
-        assert np.linalg.norm(a - b, axis=1).mean() < 0.85 * np.linalg.norm(a, axis=1).mean()
+        # Frontal views keep less constant error since the legs lost their 9 cm depth bias (the
+        # sensor's tilt, not the tracker's): 0.55 there on this swing, 0.87 in the side view.
+        assert np.corrcoef(a.ravel(), b.ravel())[0, 1] > (0.5 if view == 0.0 else 0.7)
+        # Each call films another person (its own per-person offsets), so not all of it; in the
+        # frontal view the person's share is about as large as the shared part (real SDK: a
+        # constant per-joint share of only 0.13, the marker study of issue 14).
+        limit = 1.0 if view == 0.0 else 0.85
+        assert np.linalg.norm(a - b, axis=1).mean() < limit * np.linalg.norm(a, axis=1).mean()
 
 
 def test_still_pose_has_steady_offsets():
     """Tracker joint centres differ from motion capture's: the SDK's hip centre and ankles sit
-    higher, its shoulders lower, its feet deeper (merged with the floor behind them)."""
+    higher, its shoulders lower, its head ahead of the thorax. Its legs are not deeper: the 9 cm
+    that once looked like it in UTKinect was that sensor's downward tilt."""
     cam = Camera(view_angle=0.0, distance=2.5)
     gt = cam.to_sensor(_still(200))
     bias = np.mean([
@@ -202,7 +208,9 @@ def test_still_pose_has_steady_offsets():
     ], axis=0)
     assert bias[J("HipCenter"), 1] > 0.04
     assert np.all(bias[[J("ShoulderLeft"), J("ShoulderRight")], 1] < -0.02)
-    assert np.all(bias[[J("FootLeft"), J("FootRight")], 2] > 0.05)
+    assert bias[[J("AnkleLeft"), J("AnkleRight")], 1].mean() > 0.03
+    assert bias[J("Head"), 2] < -0.04  # toward the sensor, which faces the person
+    assert np.all(np.abs(bias[[J("KneeLeft"), J("KneeRight"), J("AnkleLeft"), J("AnkleRight")], 2]) < 0.03)
 
 
 def test_depth_noise_grows_with_distance():

@@ -78,12 +78,6 @@ def _arm_rotations(ch, s, is_left):
     return [_side(R, is_left) for R in (clav, shoulder, elbow, wrist)]
 
 
-# Share of the ankle-to-toe length the toes reach in front of the pelvis's
-# plumb line at foot_z = 0 (the ankle sits the rest behind it): levelled UTKinect
-# standing frames put the ankles 4 cm behind the hip centre.
-_MID_FOOT = 0.55
-
-
 def pose(body, ch, grip=None):
     """Joint positions of ``body`` for every frame of the channel curves.
 
@@ -126,11 +120,8 @@ def pose(body, ch, grip=None):
     feet, ankles, knee_dirs = {}, {}, {}
     for s, name, is_left in _SIDES:
         sign = -1.0 if is_left else 1.0
-        # A standing person's weight is over the middle of the foot: the ankle a
-        # little behind the pelvis, the toes in front (foot_z moves the mid-foot).
-        forward = _MID_FOOT * body.offsets[_J[f"Foot{name}"]][2]
         feet[s] = np.stack(
-            [sign * ch[f"{s}_foot_x"], body.foot_height + ch[f"{s}_foot_y"], forward - ch[f"{s}_foot_z"]], axis=-1
+            [sign * ch[f"{s}_foot_x"], body.foot_height + ch[f"{s}_foot_y"], -ch[f"{s}_foot_z"]], axis=-1
         )
         heel = np.maximum(ch[f"{s}_heel"], 0.0)  # a heel cannot sink into the floor
         foot_rot = _side(rot_y(-ch[f"{s}_toe_out"]) @ rot_x(-heel), is_left)
