@@ -134,11 +134,11 @@ def main():
         rho = float(spearmanr(np.arange(len(tags)), tags)[0])
         first, last = start_end(tags)
         rows.append((cv_out / cv_in, disp, rho, first, last))
-        print(f"{name}  {len(X):6d}  {cv_in:.3f}  {cv_out:.3f}  {cv_out / cv_in:5.2f}  {disp:16.3f}  "
+        print(f"{name}  {len(X):6d}  {cv_in:.3f}  {cv_out:.3f}  {cv_out / cv_in:5.2f}  {disp:16.4f}  "
               f"{rho:8.2f}  {first:5.2f}  {last:4.2f}")
     r = np.array(rows)
     print(f"\ncorrector: worst CV ratio {r[:, 0].max():.2f} (target <= 2), swings within: {np.sum(r[:, 0] <= 2)}/15; "
-          f"worst mean displacement {r[:, 1].max():.3f} m (target <= 0.10)")
+          f"worst mean displacement {r[:, 1].max():.4f} m (target <= 0.10)")
     print(f"tagger: median Spearman {np.median(r[:, 2]):.2f} (target >= 0.8), median start {np.median(r[:, 3]):.2f} "
           f"(<= 0.2), median end {np.median(r[:, 4]):.2f} (>= 0.8)")
     print(f"total {time.perf_counter() - start:.0f} s")
