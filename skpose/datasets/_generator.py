@@ -111,7 +111,7 @@ def make_swings(
         Upward pitch of the sensor in degrees (negative: looking down), see
         :class:`Camera`. The default matches the real recordings, whose
         sensors look down: 7-10.5 degrees in the 20 UTKinect files
-        (median 9), 2.5-10 in MSR Action3D (median 8.5), estimated with
+        (median 9.0), mostly 2.5-10 in the 72 MSR Action3D files (median 8.2), estimated with
         :func:`~skpose.datasets.camera_tilt`. ``None``: the tilt aims the sensor at the
         person's middle from a height drawn from ``camera_height_range``
         (the generator before the tilt was calibrated, a level sensor

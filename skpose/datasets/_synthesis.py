@@ -40,8 +40,8 @@ class Settings:
     hold_after: tuple = (1.2, 2.6)
     view_range: tuple = (-120.0, 120.0)
     distance_range: tuple = (2.0, 3.5)
-    # The real sensors look down (UTKinect 7-10.5 degrees, MSR Action3D 2.5-10, median 9 and
-    # 8.5: docs/simulator.rst); their height then follows from framing the person.
+    # The real sensors look down (UTKinect 7-10.5 degrees, MSR Action3D mostly 2.5-10, medians 9.0 and
+    # 8.2: docs/simulator.rst); their height then follows from framing the person.
     camera_tilt_range: tuple = (-13.0, -5.0)
     camera_height_range: tuple = None
     height_range: tuple = (1.50, 1.95)
