@@ -1,15 +1,14 @@
 """The issues' acceptance claims on generated swings (held-out sequences).
 
 Paper-sized training sets, a quarter of the test sequences, 20 trees: about
-half a minute. h and alpha are chosen by GridSearchCV on a hold-out split of
-the training sequences (the base model frozen), as the paper does.
+half a minute. h and alpha are chosen on held-out training golfers (the base model
+frozen), as the paper chose them on held-out data.
 """
 
 import numpy as np
 import pytest
-import sklearn
 from sklearn.frozen import FrozenEstimator
-from sklearn.model_selection import GridSearchCV, GroupShuffleSplit, PredefinedSplit
+from sklearn.model_selection import GroupKFold, ParameterGrid
 
 from skpose import CascadeRegressor, NearestExemplarRegressor, OffsetForestRegressor, TemporalSmoother, baselines
 from skpose.datasets import load_paper_splits
@@ -29,15 +28,24 @@ def data():
     return splits
 
 
-def _tuned(make_base, X, y, groups, bounds=None):
-    fit_rows, val_rows = next(GroupShuffleSplit(1, test_size=0.3, random_state=0).split(X, y, groups))
-    base = make_base().fit(X[fit_rows], y[fit_rows])
-    fold = np.full(len(X), -1)
-    fold[val_rows] = 0
-    with sklearn.config_context(enable_metadata_routing=True):
-        search = GridSearchCV(TemporalSmoother(FrozenEstimator(base), bounds=bounds), GRID,
-                              cv=PredefinedSplit(fold), refit=False).fit(X, y, groups=groups)
-    return search.best_params_
+def _tuned(make_base, X, y, groups, subjects, bounds=None):
+    """h and alpha with the lowest msJE (tag RMS) over 3 folds by golfer (the test golfers are new ones).
+
+    Each fold's base model is fitted once on the other golfers and frozen;
+    folds by sequence would let a golfer's other takes into the base model
+    and favour narrow kernels that do not carry over to new golfers.
+    """
+    grid = list(ParameterGrid(GRID))
+    metric = mean_sum_joint_error if bounds is None else tag_rms_error
+    error = np.zeros(len(grid))
+    for fit_rows, val_rows in GroupKFold(3).split(X, y, subjects):
+        base = FrozenEstimator(make_base().fit(X[fit_rows], y[fit_rows]))
+        for k, params in enumerate(grid):
+            smoother = TemporalSmoother(base, bounds=bounds, **params).fit(X[fit_rows], y[fit_rows],
+                                                                          groups=groups[fit_rows])
+            pred = smoother.predict(X[val_rows], groups=groups[val_rows])
+            error[k] += metric(y[val_rows], pred) * len(val_rows)
+    return grid[int(np.argmin(error))]
 
 
 def test_rfr_beats_the_input_and_ksys(data):
@@ -55,7 +63,7 @@ def test_temporal_constraint_improves_forest_and_cascade(data):
     make_rfrc = lambda: CascadeRegressor(OffsetForestRegressor(20, random_state=0))
     results = {}
     for name, make in (("RFR", make_rfr), ("RFRC", make_rfrc)):
-        params = _tuned(make, c.X_train, c.y_train, c.groups_train)
+        params = _tuned(make, c.X_train, c.y_train, c.groups_train, c.subject_train)
         base = make().fit(c.X_train, c.y_train)
         smoothed = TemporalSmoother(FrozenEstimator(base), **params).fit(c.X_train, c.y_train, groups=c.groups_train)
         results[name] = mean_sum_joint_error(c.y_test, base.predict(c.X_test))
@@ -67,7 +75,7 @@ def test_temporal_constraint_improves_forest_and_cascade(data):
 def test_temporal_tags_beat_forest_and_ksys(data):
     t = data.tagging
     make = lambda: baselines.rfr_tagger(20, random_state=0)
-    params = _tuned(make, t.X_train, t.tags_train, t.groups_train, bounds=(0.0, 1.0))
+    params = _tuned(make, t.X_train, t.tags_train, t.groups_train, t.subject_train, bounds=(0.0, 1.0))
     forest = make().fit(t.X_train, t.tags_train)
     rfrt = TemporalSmoother(FrozenEstimator(forest), bounds=(0.0, 1.0), **params)
     rfrt.fit(t.X_train, t.tags_train, groups=t.groups_train)
