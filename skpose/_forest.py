@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from sklearn.ensemble import RandomForestRegressor
+from sklearn.ensemble import ExtraTreesRegressor, RandomForestRegressor
+from sklearn.utils._param_validation import StrOptions
 
 from ._compact import compact_trees, restore_trees
 from ._docs import fill_doc
@@ -26,6 +27,17 @@ _FOREST_PARAMS = (
     "random_state",
     "verbose",
 )
+
+#: The ``ensemble`` choices: scikit-learn's two forests of regression trees.
+ENSEMBLES = {"random-forest": RandomForestRegressor, "extra-trees": ExtraTreesRegressor}
+
+
+def make_forest(ensemble, bootstrap=None, **params):
+    """An unfitted forest of ``ensemble``; ``bootstrap=None`` means that forest's own default."""
+    cls = ENSEMBLES[ensemble]
+    if bootstrap is not None:
+        params["bootstrap"] = bootstrap
+    return cls(**params)
 
 
 @fill_doc
@@ -57,7 +69,16 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         paper-sized generated correction set, msJE 1.549 instead of 1.650 at
         half the fitting time (``benchmarks/paper.py`` reports both).
     max_samples : int or float, default=None
-    bootstrap : bool, default=True
+    bootstrap : bool or None, default=True
+        ``None`` takes the ensemble's own default: resampling for the random
+        forest, the whole training set for extra-trees.
+    ensemble : {"random-forest", "extra-trees"}, default="random-forest"
+        scikit-learn's :class:`~sklearn.ensemble.RandomForestRegressor` (the
+        paper's, best split of each tried feature) or
+        :class:`~sklearn.ensemble.ExtraTreesRegressor` (a random threshold
+        per tried feature: smoother leaf means). Both fill the same leaf table,
+        so candidates, :meth:`log_density`, the cascade, the smoother,
+        persistence and ONNX export work the same.
     include_confidence : bool, default=True
         Use the confidences :math:`c_j` as features besides the bone directions.
     target : {"offset", "absolute", "exemplar"}, default="offset"
@@ -72,7 +93,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
 
     Attributes
     ----------
-    forest_ : RandomForestRegressor
+    forest_ : RandomForestRegressor or ExtraTreesRegressor
         The fitted forest on H(ST) features.
     normalizer_ : SkeletonNormalizer
     leaf_table_ : LeafTable
@@ -103,6 +124,8 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
     _parameter_constraints = {
         **_BaseOffsetRegressor._parameter_constraints,
         **{k: RandomForestRegressor._parameter_constraints[k] for k in _FOREST_PARAMS},
+        "bootstrap": ["boolean", None],
+        "ensemble": [StrOptions(set(ENSEMBLES))],
         "include_confidence": ["boolean"],
         "target": TARGET_CONSTRAINT,
     }
@@ -118,6 +141,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         max_features=0.5,
         max_samples=None,
         bootstrap=True,
+        ensemble="random-forest",
         include_confidence=True,
         target="offset",
         skeleton="kinect20",
@@ -133,6 +157,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         self.max_features = max_features
         self.max_samples = max_samples
         self.bootstrap = bootstrap
+        self.ensemble = ensemble
         self.include_confidence = include_confidence
         self.target = target
         self.skeleton = skeleton
@@ -146,7 +171,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         ).fit(batch.X)
         features = self.normalizer_._features(batch.rows)
         params = {k: getattr(self, k) for k in _FOREST_PARAMS}
-        self.forest_ = RandomForestRegressor(**params).fit(features, D)
+        self.forest_ = make_forest(self.ensemble, **params).fit(features, D)
         self._rebuild_derived()
 
     def _regress(self, batch):

@@ -20,7 +20,6 @@ OffsetRegressor(regressor=Pipeline(...))
 
 from __future__ import annotations
 
-from sklearn.ensemble import RandomForestRegressor
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, ConstantKernel, WhiteKernel
 from sklearn.multioutput import MultiOutputRegressor
@@ -29,7 +28,7 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVR
 
-from ._forest import OffsetForestRegressor
+from ._forest import OffsetForestRegressor, make_forest
 from ._logistic import LogisticLinkRegressor
 from ._nearest import NearestExemplarRegressor
 from ._normalizer import SkeletonNormalizer
@@ -71,9 +70,10 @@ def ksys_regressor(skeleton="kinect20"):
 
 
 def rfr_regressor(n_estimators=50, min_samples_leaf=5, random_state=None, skeleton="kinect20", n_jobs=None):
-    """RFR: random forest on offsets (Eq. 3-6); ``n_jobs`` fits the trees in parallel."""
+    """RFR: the paper's random forest on offsets (Eq. 3-6); ``n_jobs`` fits the trees in parallel."""
     return OffsetForestRegressor(
-        n_estimators, min_samples_leaf=min_samples_leaf, random_state=random_state, skeleton=skeleton, n_jobs=n_jobs
+        n_estimators, min_samples_leaf=min_samples_leaf, random_state=random_state, skeleton=skeleton,
+        n_jobs=n_jobs, ensemble="random-forest", bootstrap=True,
     )
 
 
@@ -81,7 +81,7 @@ def rfra_regressor(n_estimators=50, min_samples_leaf=5, random_state=None, skele
     """RFRA: random forest on hip-centred absolute positions (Sec. 4.1.2)."""
     return OffsetForestRegressor(
         n_estimators, min_samples_leaf=min_samples_leaf, target="absolute",
-        random_state=random_state, skeleton=skeleton, n_jobs=n_jobs,
+        random_state=random_state, skeleton=skeleton, n_jobs=n_jobs, ensemble="random-forest", bootstrap=True,
     )
 
 
@@ -128,10 +128,21 @@ def lr_tagger(alpha=1e-3, skeleton="kinect20"):
     return make_pipeline(*_features(skeleton, scale=True), LogisticLinkRegressor(alpha=alpha))
 
 
-def rfr_tagger(n_estimators=50, min_samples_leaf=5, random_state=None, skeleton="kinect20", n_jobs=None):
-    """Random forest of tags on H(ST) (Eq. 16); its trees are the smoother's candidates."""
-    forest = RandomForestRegressor(
-        n_estimators=n_estimators, min_samples_leaf=min_samples_leaf, random_state=random_state, n_jobs=n_jobs
+def rfr_tagger(
+    n_estimators=50, min_samples_leaf=5, random_state=None, skeleton="kinect20", n_jobs=None,
+    ensemble="random-forest", bootstrap=None,
+):
+    """Random forest of tags on H(ST) (Eq. 16); its trees are the smoother's candidates.
+
+    ``ensemble="extra-trees"`` grows scikit-learn's extra-trees instead, as
+    :class:`~skpose.OffsetForestRegressor` does; ``bootstrap=None`` keeps that
+    forest's own default.
+    """
+    if ensemble not in ("random-forest", "extra-trees"):
+        raise ValueError(f"ensemble must be 'random-forest' or 'extra-trees', got {ensemble!r}.")
+    forest = make_forest(
+        ensemble, bootstrap, n_estimators=n_estimators, min_samples_leaf=min_samples_leaf,
+        random_state=random_state, n_jobs=n_jobs,
     )
     return make_pipeline(*_features(skeleton), forest)
 

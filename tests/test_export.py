@@ -33,8 +33,9 @@ def _onnx():
 
 @pytest.mark.parametrize("model", [
     OffsetForestRegressor(5, random_state=0),
+    OffsetForestRegressor(5, ensemble="extra-trees", random_state=0),
     CascadeRegressor(OffsetForestRegressor(5, random_state=0), cv=2, learning_rate=0.5),
-], ids=["RFR", "RFRC"])
+], ids=["RFR", "extra-trees", "RFRC"])
 def test_corrected_and_candidates_match_predict(model):
     model.fit(TRAIN.X, TRAIN.y, **({"groups": TRAIN.groups} if isinstance(model, CascadeRegressor) else {}))
     out = _run(to_onnx(model, candidates=True))

@@ -13,6 +13,7 @@ from sklearn.multioutput import MultiOutputRegressor
 
 from helpers import toy_skeletons
 from skpose import (
+    baselines,
     NearestExemplarRegressor,
     OffsetForestRegressor,
     OffsetRegressor,
@@ -147,6 +148,28 @@ def test_fit_errors():
     out = model.predict(bad)
     assert np.all(np.isfinite(out))
     np.testing.assert_allclose(out[3], bad[3, :60])  # no scale, no correction
+
+
+def test_extra_trees_ensemble_fills_the_same_leaf_table():
+    et = OffsetForestRegressor(n_estimators=8, ensemble="extra-trees", bootstrap=None, random_state=0).fit(X, Y)
+    assert isinstance(et.forest_, ExtraTreesRegressor) and et.forest_.bootstrap is False
+    F = et.normalizer_.transform(X[:7])
+    np.testing.assert_allclose(et.leaf_table_.mean(F), et.forest_.predict(F), rtol=1e-6, atol=1e-7)
+    values, _ = et.predict_candidates(X[:7])
+    np.testing.assert_allclose(values.mean(axis=1), et.predict(X[:7]), rtol=1e-6, atol=1e-6)
+    rf = OffsetForestRegressor(n_estimators=8, bootstrap=None, random_state=0).fit(X, Y)
+    assert isinstance(rf.forest_, RandomForestRegressor) and rf.forest_.bootstrap is True
+    assert not np.allclose(et.predict(X[:7]), rf.predict(X[:7]))
+    # a held-out gain, not just a different forest
+    held = OffsetForestRegressor(n_estimators=20, ensemble="extra-trees", random_state=0).fit(X[TRAIN], Y[TRAIN])
+    assert mean_sum_joint_error(Y[TEST], held.predict(X[TEST])) < mean_sum_joint_error(Y[TEST], X[TEST, :60])
+    with pytest.raises(ValueError, match="'ensemble' parameter"):
+        OffsetForestRegressor(ensemble="boosting").fit(X, Y)
+    with pytest.raises(ValueError, match="ensemble must be"):
+        baselines.rfr_tagger(ensemble="boosting")
+    tagger = baselines.rfr_tagger(4, ensemble="extra-trees", random_state=0).fit(X, TAGS)
+    assert isinstance(tagger[-1], ExtraTreesRegressor)
+    assert candidates(tagger, X[:3]).values.shape == (3, 4)
 
 
 def test_feature_importances_name_the_features():

@@ -54,6 +54,7 @@ def _nested():
     custom = skpose.Skeleton("k20_big", k.joint_names, k.parents, 1.1 * k.template, k.stable_joints)
     return {
         "custom skeleton": OffsetForestRegressor(3, skeleton=custom, random_state=0).fit(X, Y),
+        "extra-trees": OffsetForestRegressor(3, ensemble="extra-trees", random_state=0).fit(X, Y),
         "rfrct, GroupKFold": TemporalSmoother(
             CascadeRegressor(OffsetForestRegressor(3, random_state=0), cv=GroupKFold(2)), bandwidth=1.0
         ).fit(X, Y, groups=G),
@@ -67,7 +68,7 @@ def skops():
     return pytest.importorskip("skops.io")
 
 
-@pytest.mark.parametrize("name", ["custom skeleton", "rfrct, GroupKFold", "tag smoother", "logistic link"])
+@pytest.mark.parametrize("name", ["custom skeleton", "extra-trees", "rfrct, GroupKFold", "tag smoother", "logistic link"])
 def test_nested_models_round_trip_bit_for_bit(skops, tmp_path, name):
     model = _nested()[name]
     path = tmp_path / "model.skops"
