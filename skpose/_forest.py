@@ -81,6 +81,9 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         persistence and ONNX export work the same.
     include_confidence : bool, default=True
         Use the confidences :math:`c_j` as features besides the bone directions.
+    sensor_features : bool, str or list of str, default=False
+        Also use where the person is relative to the sensor (field of view,
+        distance, facing angle, size); see :class:`SkeletonNormalizer`.
     target : {"offset", "absolute", "exemplar"}, default="offset"
         ``"absolute"`` gives the paper's RFRA baseline (hip-centred GT over
         :math:`\\lambda(GT)`); see :class:`OffsetRegressor`.
@@ -127,6 +130,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         "bootstrap": ["boolean", None],
         "ensemble": [StrOptions(set(ENSEMBLES))],
         "include_confidence": ["boolean"],
+        "sensor_features": SkeletonNormalizer._parameter_constraints["sensor_features"],
         "target": TARGET_CONSTRAINT,
     }
 
@@ -143,6 +147,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         bootstrap=True,
         ensemble="random-forest",
         include_confidence=True,
+        sensor_features=False,
         target="offset",
         skeleton="kinect20",
         n_jobs=None,
@@ -159,6 +164,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         self.bootstrap = bootstrap
         self.ensemble = ensemble
         self.include_confidence = include_confidence
+        self.sensor_features = sensor_features
         self.target = target
         self.skeleton = skeleton
         self.n_jobs = n_jobs
@@ -167,7 +173,8 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
 
     def _fit_regressor(self, batch, D):
         self.normalizer_ = SkeletonNormalizer(
-            skeleton=self.skeleton, include_confidence=self.include_confidence
+            skeleton=self.skeleton, include_confidence=self.include_confidence,
+            sensor_features=self.sensor_features,
         ).fit(batch.X)
         features = self.normalizer_._features(batch.rows)
         params = {k: getattr(self, k) for k in _FOREST_PARAMS}

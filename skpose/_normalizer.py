@@ -9,10 +9,22 @@ from sklearn.utils.validation import check_is_fitted
 from ._docs import fill_doc
 from ._params import SKELETON, validate_args
 from ._reduce import row_norm
+from ._scale import scale_from_positions
 from ._skeleton import get_skeleton
 from ._validation import check_positions, split_skeleton_rows, validate_skeleton_data
 
-__all__ = ["SkeletonNormalizer", "bone_directions"]
+__all__ = ["SkeletonNormalizer", "bone_directions", "SENSOR_FEATURES"]
+
+#: The sensor-relative feature groups of :class:`SkeletonNormalizer`, with their columns.
+SENSOR_FEATURES = {
+    "field_of_view": ("sensor_azimuth", "sensor_elevation"),
+    "distance": ("sensor_distance",),
+    "facing": ("facing_sin", "facing_cos"),
+    "size": ("body_scale",),
+    "relative_depth": None,  # one column per non-root joint: "<joint>_rel_depth"
+}
+#: What ``sensor_features=True`` means.
+DEFAULT_SENSOR_FEATURES = ("field_of_view", "distance", "facing", "size")
 
 
 @fill_doc
@@ -59,6 +71,51 @@ def _directions(positions, sk):
     return np.divide(vec, norm, out=np.zeros_like(vec), where=ok)
 
 
+def _sensor_columns(positions, sk, groups):
+    """The sensor-relative columns of ``groups`` for (n, J, 3) positions in sensor space."""
+    hip = positions[:, 0]
+    x, y, z = hip[:, 0], hip[:, 1], hip[:, 2]
+    cols = []
+    for group in groups:
+        if group == "field_of_view":
+            # angles off the optical axis: where in the image the person stands
+            cols += [np.arctan2(x, z), np.arctan2(y, z)]
+        elif group == "distance":
+            cols.append(row_norm(hip))
+        elif group == "facing":
+            # the body's left-to-right axis (hips and shoulders) against the line of sight, in
+            # the floor plane: sin > 0 when the right side is the farther one, cos = 1 facing the sensor
+            pairs = np.asarray(sk.mirror_pairs[:2])
+            across = (positions[:, pairs[:, 1]] - positions[:, pairs[:, 0]]).sum(axis=1)[:, [0, 2]]
+            sight = np.stack([x, z], axis=1)
+            across = across / np.maximum(row_norm(across), 1e-12)[:, None]
+            sight = sight / np.maximum(row_norm(sight), 1e-12)[:, None]
+            cols += [np.sum(across * sight, axis=1), across[:, 0] * sight[:, 1] - across[:, 1] * sight[:, 0]]
+        elif group == "size":
+            cols.append(scale_from_positions(positions, sk))
+        else:  # "relative_depth"
+            cols += list((positions[:, sk.bones, 2] - z[:, None]).T)
+    return np.column_stack(cols) if cols else np.empty((positions.shape[0], 0))
+
+
+def _check_sensor_features(value, sk):
+    """The feature groups of ``sensor_features`` in a fixed order; a ValueError names a bad one."""
+    if value is False or value is None:
+        return ()
+    if value is True:
+        groups = DEFAULT_SENSOR_FEATURES
+    else:
+        groups = (value,) if isinstance(value, str) else tuple(value)
+        unknown = [g for g in groups if g not in SENSOR_FEATURES]
+        if unknown or not groups:
+            raise ValueError(
+                f"sensor_features must be True, False or names from {sorted(SENSOR_FEATURES)}, got {value!r}."
+            )
+    if "facing" in groups and len(sk.mirror_pairs) == 0:
+        raise ValueError(f"sensor_features 'facing' needs left/right joint pairs; skeleton {sk.name!r} has none.")
+    return tuple(g for g in SENSOR_FEATURES if g in groups)
+
+
 @fill_doc
 class SkeletonNormalizer(TransformerMixin, BaseEstimator):
     """Normalised skeleton coordinates H(ST) (Shen et al. 2012, Sec. 3.2).
@@ -76,6 +133,24 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
     include_confidence : bool, default=True
         Append the confidences of the first skeleton (ones for a 60-column
         input, which means "all joints tracked").
+    sensor_features : bool, str or list of str, default=False
+        Append where the first skeleton is relative to the sensor, in the
+        sensor's frame (camera space, metres): ``"field_of_view"``, the
+        hip centre's horizontal and vertical angle off the optical axis
+        (``arctan(x / z)``, ``arctan(y / z)``); ``"distance"``, its distance
+        from the sensor; ``"facing"``, the sine and cosine of the torso's yaw
+        (the hip and shoulder lines) against the line of sight; ``"size"``,
+        :math:`\\lambda(ST)` in world units (the person's size); and
+        ``"relative_depth"``, every joint's depth minus the hip centre's.
+        ``True`` means the first four. They break the translation and scale
+        invariance of H(ST) on purpose: a real tracker's error depends on
+        where the person stands, which way they face and how big they are
+        (self-occlusion grows as a person turns side-on; depth noise grows
+        with distance). They help when training and test data share the
+        sensor's placement and people of similar sizes stand in similar places
+        (a fixed installation); they hurt when the training set covers few
+        placements and the test set is elsewhere, where the forest has to
+        extrapolate. See :doc:`/results` for the measured effect.
 
     Attributes
     ----------
@@ -85,6 +160,8 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
         Number of input columns seen in :meth:`fit`.
     n_references_ : int
         Reference skeletons per row seen in :meth:`fit`.
+    sensor_groups_ : tuple of str
+        The sensor-relative feature groups appended, in column order.
     feature_names_in_ : ndarray of shape (`n_features_in_`,)
         Input column names, when ``X`` had string column names.
 
@@ -104,16 +181,23 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
     ['HandLeft_dx', 'HipCenter_conf']
     >>> np.allclose(SkeletonNormalizer().fit_transform(2 * X[:, :60] + 1)[:, :57], H[:, :57])
     True
+    >>> sensor = SkeletonNormalizer(sensor_features=True).fit(X)
+    >>> sensor.get_feature_names_out()[77:].tolist()
+    ['sensor_azimuth', 'sensor_elevation', 'sensor_distance', 'facing_sin', 'facing_cos', 'body_scale']
+    >>> sensor.transform(X)[0, 77:].round(3).tolist()     # 2.5 m ahead, facing the sensor
+    [0.0, 0.0, 2.5, 0.0, 1.0, 1.0]
     """
 
     _parameter_constraints = {
         "skeleton": SKELETON,
         "include_confidence": ["boolean"],
+        "sensor_features": ["boolean", str, list, tuple],
     }
 
-    def __init__(self, skeleton="kinect20", include_confidence=True):
+    def __init__(self, skeleton="kinect20", include_confidence=True, sensor_features=False):
         self.skeleton = skeleton
         self.include_confidence = include_confidence
+        self.sensor_features = sensor_features
 
     def _validate_rows(self, X, reset):
         X = validate_skeleton_data(self, X, reset=reset, skeleton=self.skeleton_, allow_references=True)
@@ -136,6 +220,7 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
         """
         self._validate_params()
         self.skeleton_ = get_skeleton(self.skeleton)
+        self.sensor_groups_ = _check_sensor_features(self.sensor_features, self.skeleton_)
         rows = self._validate_rows(X, reset=True)
         self.n_references_ = len(rows.references)
         return self
@@ -151,7 +236,8 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
         -------
         H : ndarray of shape (n_samples, n_features_out)
             ``3 (J - 1)`` direction columns per skeleton in the row, then ``J``
-            confidence columns if ``include_confidence``.
+            confidence columns if ``include_confidence``, then the
+            ``sensor_features`` columns.
         """
         check_is_fitted(self)
         rows = self._validate_rows(X, reset=False)
@@ -162,6 +248,9 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
         blocks = [_directions(p, self.skeleton_).reshape(n, -1) for p in (rows.positions, *rows.references)]
         if self.include_confidence:
             blocks.append(np.asarray(rows.confidences, dtype=np.float64))
+        groups = getattr(self, "sensor_groups_", ())
+        if groups:
+            blocks.append(_sensor_columns(rows.positions, self.skeleton_, groups))
         return np.hstack(blocks)
 
     def get_feature_names_out(self, input_features=None):
@@ -184,6 +273,9 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
             names += [f"{prefix}{sk.joint_names[j]}_d{a}" for j in sk.bones for a in "xyz"]
         if self.include_confidence:
             names += [f"{name}_conf" for name in sk.joint_names]
+        for group in getattr(self, "sensor_groups_", ()):
+            cols = SENSOR_FEATURES[group]
+            names += list(cols) if cols else [f"{sk.joint_names[j]}_rel_depth" for j in sk.bones]
         return np.asarray(names, dtype=object)
 
     def __sklearn_tags__(self):

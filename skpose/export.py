@@ -132,7 +132,9 @@ def _features(g, rows, normalizer, refs, n_expected):
     """H(ST) as SkeletonNormalizer._features, rounded to float32 as the trees see it, held in double."""
     from ._normalizer import SkeletonNormalizer
 
-    unknown = set(normalizer.get_params()) - _NORMALIZER_PARAMS
+    unknown = set(normalizer.get_params()) - _NORMALIZER_PARAMS - {"sensor_features"}
+    if getattr(normalizer, "sensor_groups_", ()):  # the sensor-relative columns have no graph (yet)
+        unknown.add("sensor_features")
     if type(normalizer) is not SkeletonNormalizer or unknown:
         raise NotImplementedError(
             f"to_onnx exports SkeletonNormalizer's bone directions and confidences only, not "

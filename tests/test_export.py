@@ -69,6 +69,9 @@ def test_what_is_not_exported_is_refused_by_name():
     rfra = OffsetForestRegressor(2, target="absolute", random_state=0).fit(TRAIN.X, TRAIN.y)
     with pytest.raises(NotImplementedError, match="target='absolute'"):
         to_onnx(rfra)
+    sensor = OffsetForestRegressor(2, sensor_features=True, random_state=0).fit(TRAIN.X, TRAIN.y)
+    with pytest.raises(NotImplementedError, match=r"not SkeletonNormalizer with \['sensor_features'\]"):
+        to_onnx(sensor)
     scaled = make_pipeline(SkeletonNormalizer(), StandardScaler(), ExtraTreesRegressor(2)).fit(TRAIN.X, TRAIN.tags)
     with pytest.raises(NotImplementedError, match="not Pipeline.SkeletonNormalizer, StandardScaler"):
         to_onnx(scaled)

@@ -100,3 +100,46 @@ def test_acceptance_translated_scaled_copy_is_identical(template_row):
     norm = SkeletonNormalizer().fit(X)
     assert norm.transform(X).shape == (1, 77)
     np.testing.assert_allclose(norm.transform(moved), norm.transform(X), atol=1e-12)
+
+
+def _turned(yaw, at):
+    """The template turned by ``yaw`` about the vertical and its hip centre put at ``at``."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    pos = (KINECT20.template - KINECT20.template[0]) @ R.T + np.asarray(at)
+    return flatten_skeleton(pos[None], np.ones((1, 20)))
+
+
+def test_sensor_features_say_where_the_person_stands_and_faces():
+    norm = SkeletonNormalizer(sensor_features=True).fit(_turned(0.0, [0.0, 0.0, 2.0]))
+    names = norm.get_feature_names_out()
+    assert norm.sensor_groups_ == ("field_of_view", "distance", "facing", "size")
+    front = dict(zip(names, norm.transform(_turned(0.0, [0.0, 0.0, 2.0]))[0]))
+    assert front["sensor_distance"] == pytest.approx(2.0) and front["body_scale"] == pytest.approx(1.0)
+    assert (front["facing_sin"], front["facing_cos"]) == (pytest.approx(0.0, abs=1e-12), pytest.approx(1.0))
+    # a quarter turn, to the side of the field of view, 1.5x bigger: every group changes as it should
+    row = _turned(np.pi / 2, [1.0, 0.5, 3.0])
+    row[:, :60] = (1.5 * (row[:, :60].reshape(20, 3) - row[0, :3]) + row[0, :3]).ravel()
+    side = dict(zip(names, norm.transform(row)[0]))
+    assert side["sensor_azimuth"] == pytest.approx(np.arctan2(1.0, 3.0))
+    assert side["sensor_elevation"] == pytest.approx(np.arctan2(0.5, 3.0))
+    assert side["sensor_distance"] == pytest.approx(np.sqrt(1 + 0.25 + 9))
+    assert side["body_scale"] == pytest.approx(1.5)
+    assert np.hypot(side["facing_sin"], side["facing_cos"]) == pytest.approx(1.0)
+    assert abs(side["facing_cos"]) < 0.4  # side-on: the hip line runs nearly along the line of sight
+    # H(ST) itself is untouched, and only the chosen groups are added
+    np.testing.assert_array_equal(norm.transform(row)[:, :77], SkeletonNormalizer().fit_transform(row))
+    depth = SkeletonNormalizer(sensor_features=["relative_depth", "size"]).fit(row)
+    assert depth.sensor_groups_ == ("size", "relative_depth")
+    assert depth.get_feature_names_out()[77:79].tolist() == ["body_scale", "Spine_rel_depth"]
+    assert depth.transform(row).shape == (1, 77 + 1 + 19)
+
+
+def test_sensor_features_errors():
+    X = _turned(0.0, [0.0, 0.0, 2.0])
+    with pytest.raises(ValueError, match="sensor_features must be True, False or names"):
+        SkeletonNormalizer(sensor_features=["distance", "height"]).fit(X)
+    with pytest.raises(ValueError, match="sensor_features must be"):
+        SkeletonNormalizer(sensor_features=[]).fit(X)
+    with pytest.raises(ValueError, match="'sensor_features' parameter"):
+        SkeletonNormalizer(sensor_features=3).fit(X)

@@ -176,3 +176,18 @@ def test_feature_importances_name_the_features():
     model = OffsetForestRegressor(n_estimators=5, random_state=0).fit(X, Y)
     assert model.feature_importances_.shape == (77,)
     assert len(model.normalizer_.get_feature_names_out()) == 77
+
+
+def test_sensor_features_reach_the_forest():
+    model = OffsetForestRegressor(n_estimators=5, sensor_features=["distance", "facing"], random_state=0).fit(X, Y)
+    names = model.normalizer_.get_feature_names_out()
+    assert model.feature_importances_.shape == (80,) and names[-3:].tolist() == [
+        "sensor_distance", "facing_sin", "facing_cos"]
+    assert model.get_params()["sensor_features"] == ["distance", "facing"]
+    moved = X[:5].copy()
+    moved[:, :60] += np.tile([0.0, 0.0, 3.0], 20)  # 3 m further: the same H(ST), another distance
+    plain = OffsetForestRegressor(n_estimators=5, random_state=0).fit(X, Y)
+    np.testing.assert_allclose(plain.predict(moved) - moved[:, :60], plain.predict(X[:5]) - X[:5, :60], atol=1e-9)
+    assert model.forest_.n_features_in_ == 80
+    np.testing.assert_allclose(model.normalizer_.transform(moved)[:, -3] - model.normalizer_.transform(X[:5])[:, -3],
+                               3.0, atol=0.5)
