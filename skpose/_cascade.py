@@ -20,6 +20,12 @@ from ._verbose import VERBOSE, timed
 __all__ = ["CascadeRegressor"]
 
 
+def _mean_joint_error(y, pred):
+    """Mean Euclidean joint error of (n, 3 J) rows, the score ``check_layers`` compares layers by."""
+    d = (np.asarray(pred) - y).reshape(len(y), -1, 3)
+    return float(np.sqrt(np.sum(d * d, axis=-1)).mean())
+
+
 class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
     """Cascaded offset regression, RFRC (Shen et al. 2012, Sec. 3.3.3).
 
@@ -53,6 +59,15 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
         Out-of-fold training learns real residuals, which a full step
         over-corrects on new sequences; ``cv=3, learning_rate=0.5`` is a good
         start.
+    check_layers : bool, default=True
+        With ``cv``: keep a later layer only when it lowers the out-of-fold
+        error (the mean joint error of the out-of-fold predictions, after
+        ``learning_rate``) of the layers before it; the first layer that does
+        not is dropped with all after it, so the cascade cannot do worse out
+        of fold than its first layer. Its out-of-fold predictions are made
+        before the layer is fitted, so a dropped layer costs no full fit. The
+        errors are kept in ``layer_errors_``. Without ``cv`` there is nothing
+        out of fold to judge by and every layer is kept.
     n_jobs : int, default=None
         Folds of the out-of-fold training (with ``cv``) fitted in parallel,
         through joblib: under ``joblib.parallel_config(backend="dask")`` they
@@ -67,7 +82,11 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
     Attributes
     ----------
     estimators_ : list of estimators
-        The fitted layers.
+        The fitted layers that were kept (at most ``n_layers``).
+    layer_errors_ : ndarray of shape (n_layers_tried,) or None
+        With ``cv``: the out-of-fold mean joint error (world units) of the
+        cascade after each layer tried; the last entry is the rejected
+        layer's when ``check_layers`` dropped one. ``None`` without ``cv``.
     n_features_in_ : int
 
     Examples
@@ -89,15 +108,19 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
         "n_layers": [Interval(Integral, 1, None, closed="left")],
         "cv": ["cv_object", None],
         "learning_rate": [Interval(Real, 0, 1, closed="right")],
+        "check_layers": ["boolean"],
         "n_jobs": [Integral, None],
         "verbose": VERBOSE,
     }
 
-    def __init__(self, estimator=None, n_layers=2, *, cv=None, learning_rate=1.0, n_jobs=None, verbose=0):
+    def __init__(
+        self, estimator=None, n_layers=2, *, cv=None, learning_rate=1.0, check_layers=True, n_jobs=None, verbose=0
+    ):
         self.estimator = estimator
         self.n_layers = n_layers
         self.cv = cv
         self.learning_rate = learning_rate
+        self.check_layers = check_layers
         self.n_jobs = n_jobs
         self.verbose = verbose
 
@@ -136,23 +159,37 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
         if groups is not None:
             groups = check_groups(groups, X.shape[0])
         cv = None if self.cv is None else sequence_cv(self.cv, groups)
+        checking = cv is not None and self.check_layers
         self.estimators_ = []
+        errors = []
         current = None
         for layer in range(self.n_layers):
             Xi = self._layer_input(X, current)
             step_name = f"(layer {layer + 1} of {self.n_layers})"
-            with timed("CascadeRegressor", f"{step_name} fit", self.verbose):
-                est = clone(base).fit(Xi, y)
+            last = layer + 1 == self.n_layers
+            step = est = None
+            if layer == 0:  # never judged: fitted first, as without the check
+                est = self._fit_layer(base, Xi, y, step_name)
+            if cv is not None and (not last or (checking and layer > 0)):
+                with timed("CascadeRegressor", f"{step_name} out-of-fold predictions", self.verbose):
+                    step = self._shrink(current, out_of_fold_predict(base, Xi, y, groups, cv, n_jobs=self.n_jobs))
+                errors.append(_mean_joint_error(y, step))
+                if checking and layer > 0 and not errors[-1] < errors[-2]:
+                    break  # this layer would make the out-of-fold error worse: stop before fitting it
+            if est is None:
+                est = self._fit_layer(base, Xi, y, step_name)
             self.estimators_.append(est)
-            if layer + 1 < self.n_layers:
-                what = "in-sample predictions" if cv is None else "out-of-fold predictions"
-                with timed("CascadeRegressor", f"{step_name} {what}", self.verbose):
-                    if cv is None:
-                        step = est.predict(Xi)
-                    else:
-                        step = out_of_fold_predict(base, Xi, y, groups, cv, n_jobs=self.n_jobs)
-                current = self._shrink(current, step)
+            if not last:
+                if step is None:
+                    with timed("CascadeRegressor", f"{step_name} in-sample predictions", self.verbose):
+                        step = self._shrink(current, est.predict(Xi))
+                current = step
+        self.layer_errors_ = np.asarray(errors) if cv is not None else None
         return self
+
+    def _fit_layer(self, base, Xi, y, step_name):
+        with timed("CascadeRegressor", f"{step_name} fit", self.verbose):
+            return clone(base).fit(Xi, y)
 
     def _shrink(self, current, step):
         # layer 0 takes its full prediction; later layers a fraction of their correction

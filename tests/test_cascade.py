@@ -51,10 +51,10 @@ def test_out_of_fold_training_keeps_sequences_whole():
                 seen.append(np.unique(groups[test]))
                 yield train, test
 
-    CascadeRegressor(_forest(), cv=Spy(3)).fit(X, Y, groups=G)
+    CascadeRegressor(_forest(), cv=Spy(3), check_layers=False).fit(X, Y, groups=G)
     assert len(seen) == 3 and sorted(np.concatenate(seen).tolist()) == list(range(6))
     in_sample = CascadeRegressor(_forest()).fit(X, Y)
-    oof = CascadeRegressor(_forest(), cv=3).fit(X, Y, groups=G)
+    oof = CascadeRegressor(_forest(), cv=3, check_layers=False).fit(X, Y, groups=G)
     # in-sample layer-0 outputs are too good, so layer 1 learns smaller offsets
     # than test data will need (1.5x smaller on this toy data)
     size = lambda m: np.abs(m.estimators_[1].leaf_table_.values).mean()
@@ -78,3 +78,27 @@ def test_learning_rate_shrinks_later_corrections():
     np.testing.assert_allclose(s_half[1], s_half[0] + 0.5 * (s_full[1] - s_full[0]), atol=1e-12)
     values, _ = half.predict_candidates(X[:6])
     np.testing.assert_allclose(values.mean(axis=1), half.predict(X[:6]), atol=1e-6)
+
+
+def test_check_layers_keeps_only_layers_that_help_out_of_fold():
+    from skpose._cascade import _mean_joint_error
+    from skpose._folds import out_of_fold_predict, sequence_cv
+
+    # toy targets: the residual after one layer is noise, which a second layer only fits
+    checked = CascadeRegressor(_forest(), n_layers=3, cv=3).fit(X, Y, groups=G)
+    free = CascadeRegressor(_forest(), n_layers=3, cv=3, check_layers=False).fit(X, Y, groups=G)
+    first = _forest().fit(X, Y)
+    oof = out_of_fold_predict(_forest(), X, Y, G, sequence_cv(3, G))
+    assert checked.layer_errors_[0] == pytest.approx(_mean_joint_error(Y, oof))
+    kept = len(checked.estimators_)
+    assert len(free.estimators_) == 3 and len(checked.layer_errors_) == min(kept + 1, 3)
+    errors = checked.layer_errors_
+    assert np.all(np.diff(errors[:kept]) < 0)  # every kept layer lowered the out-of-fold error
+    if kept < 3:
+        assert errors[kept] >= errors[kept - 1]  # the first rejected layer did not
+    assert kept == 1  # on this data the second layer does worse out of fold
+    np.testing.assert_array_equal(checked.predict(X[:5]), first.predict(X[:5]))
+    np.testing.assert_array_equal(free.estimators_[0].predict(X[:5]), first.predict(X[:5]))
+    # without cv nothing is judged
+    in_sample = CascadeRegressor(_forest()).fit(X, Y)
+    assert in_sample.layer_errors_ is None and len(in_sample.estimators_) == 2

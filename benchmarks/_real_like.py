@@ -1,0 +1,218 @@
+"""Generated pairs whose tracker error is shaped like a real tracker's, and the models on them.
+
+    python benchmarks/_real_like.py            # 8 subjects, 4 subject-disjoint folds
+    python benchmarks/_real_like.py --quick    # 6 subjects, 3 folds, fewer models
+
+Real Kinect SDK v1 recordings made together with a marker system (a lifting
+study, 4 subjects, 12 limb joints, 15 Hz; issue 17) have about 7.1 cm of error
+per limb joint, smooth over time, of which a constant per-joint offset
+learned on the other subjects removes 13 % (6.19 cm left), and every subject
+is tracked a little differently. The default ``kinect-sdk-v1`` profile on
+lifts seen from the front gives 8.6 cm, of which the constant removes 19 %:
+its knee and ankle depth bias (a constant) is too large for those pairs.
+:data:`REAL_LIKE` scales the profile's depth bias and slow wander by 0.7,
+which gives 7.2 cm and 12 % (measured by :func:`error_shape`, printed with
+the table), keeping the per-person spread. Every model is scored
+subject-disjoint (``GroupKFold`` over subjects), as on the real pairs.
+
+The paper benchmark prints this table (``benchmarks/paper.py``, section
+"Real-tracker-like pairs"); ``docs/results.rst`` quotes it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+
+import numpy as np
+from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.model_selection import GroupKFold
+
+from skpose import KINECT20, CascadeRegressor, OffsetForestRegressor, TemporalSmoother
+from skpose.datasets import TRACKERS, make_swings
+
+_SDK = TRACKERS["kinect-sdk-v1"]
+
+#: The SDK profile with the error of the paired lifting recordings: 0.7 x its depth bias and wander.
+REAL_LIKE = dataclasses.replace(
+    _SDK,
+    name="kinect-sdk-v1-paired",
+    description="kinect-sdk-v1 with the error size and constant share of the paired lifting recordings",
+    depth_bias={k: 0.7 * v for k, v in _SDK.depth_bias.items()},
+    wander={k: 0.7 * v for k, v in _SDK.wander.items()},
+)
+
+#: The 12 limb joints the real pairs are scored on.
+LIMB_JOINTS = [KINECT20.index(n) for n in KINECT20.joint_names
+               if n.startswith(("Elbow", "Wrist", "Hand", "Knee", "Ankle", "Foot"))]
+
+
+def real_like_pairs(n_subjects=8, takes=4, random_state=0, tracker=REAL_LIKE):
+    """Lifts seen from the front half (yaw within 45 degrees) at 15 Hz, ``takes`` per subject."""
+    return make_swings(n_sequences=n_subjects * takes, action="lift", n_subjects=n_subjects,
+                       view_range=(-45.0, 45.0), frame_rate=15.0, tracker=tracker, random_state=random_state)
+
+
+def limb_error(y, pred):
+    """Mean Euclidean error over the 12 limb joints, metres."""
+    d = (np.asarray(pred)[:, :60] - y).reshape(-1, 20, 3)[:, LIMB_JOINTS]
+    return float(np.linalg.norm(d, axis=-1).mean())
+
+
+def error_shape(data):
+    """Size, constant share (leave-one-subject-out) and frame-to-frame correlation of the input error."""
+    E = (data.X[:, :60] - data.y).reshape(-1, 20, 3)[:, LIMB_JOINTS]
+    left = []
+    for s in np.unique(data.subject):
+        test = data.subject == s
+        left.append(np.linalg.norm(E[test] - E[~test].mean(0), axis=-1).mean() / np.linalg.norm(E[test], axis=-1).mean())
+    same = data.groups[1:] == data.groups[:-1]
+    e = E.reshape(len(E), -1) - E.reshape(len(E), -1).mean(0)
+    lag1 = np.sum(e[1:][same] * e[:-1][same]) / np.sum(e[:-1][same] ** 2)
+    return {"limb_error_cm": 100 * float(np.linalg.norm(E, axis=-1).mean()),
+            "constant_share": 1.0 - float(np.mean(left)), "lag1_correlation": float(lag1)}
+
+
+class JointMeanOffset(RegressorMixin, BaseEstimator):
+    """The constant baseline: ST plus each joint coordinate's mean training error."""
+
+    def fit(self, X, y):
+        self.offset_ = np.mean(y - X[:, :60], axis=0)
+        return self
+
+    def predict(self, X):
+        return X[:, :60] + self.offset_
+
+
+def _forest(T, rs, **kw):
+    return OffsetForestRegressor(T, random_state=rs, **kw)
+
+
+def _rfr(T, rs, **kw):
+    """Today's RFR, pinned: the paper's random forest whatever the defaults become."""
+    return _forest(T, rs, ensemble="random-forest", bootstrap=True, **kw)
+
+
+def models(T=30, rs=0, quick=False):
+    """``name -> (make, groups)``: ``groups`` is what the model's fit gets ("take", "subject" or None)."""
+    m = {
+        "per-joint mean offset (a constant)": (JointMeanOffset, None),
+        "RFR": (lambda: _rfr(T, rs), None),
+        "RFRC (paper: in-sample)": (lambda: CascadeRegressor(_rfr(T, rs)), None),
+        "RFRC (out-of-fold by take, no check)": (
+            lambda: CascadeRegressor(_rfr(T, rs), cv=3, learning_rate=0.5, check_layers=False), "take"),
+        "RFRC (out-of-fold by subject, no check)": (
+            lambda: CascadeRegressor(_rfr(T, rs), cv=3, learning_rate=0.5, check_layers=False), "subject"),
+        "RFRC (out-of-fold by subject, checked)": (
+            lambda: CascadeRegressor(_rfr(T, rs), cv=3, learning_rate=0.5), "subject"),
+        "RFRT (defaults)": (lambda: TemporalSmoother(_rfr(T, rs)), "take"),
+        "RFRCT (paper cascade, defaults)": (lambda: TemporalSmoother(CascadeRegressor(_rfr(T, rs))), "take"),
+        "extra-trees": (lambda: _forest(T, rs, ensemble="extra-trees", bootstrap=None), None),
+        "extra-trees, bootstrap": (lambda: _forest(T, rs, ensemble="extra-trees", bootstrap=True), None),
+        "RFR + sensor features": (lambda: _rfr(T, rs, sensor_features=True), None),
+        "extra-trees + sensor features": (
+            lambda: _forest(T, rs, ensemble="extra-trees", bootstrap=None, sensor_features=True), None),
+        "extra-trees + sensor + relative depth": (
+            lambda: _forest(T, rs, ensemble="extra-trees", bootstrap=None,
+                            sensor_features=["field_of_view", "distance", "facing", "size", "relative_depth"]), None),
+        "extra-trees + sensor, 100 trees": (
+            lambda: _forest(100, rs, ensemble="extra-trees", bootstrap=None, sensor_features=True), None),
+        "default OffsetForestRegressor": (lambda: _forest(T, rs), None),
+        "default RFRC": (lambda: CascadeRegressor(_forest(T, rs)), "subject"),
+        "default RFRT": (lambda: TemporalSmoother(_forest(T, rs)), "take"),
+        "default RFRCT": (lambda: TemporalSmoother(CascadeRegressor(_forest(T, rs))), "take"),
+    }
+    if quick:
+        for name in ("extra-trees, bootstrap", "extra-trees + sensor + relative depth",
+                     "RFRC (out-of-fold by take, no check)"):
+            m.pop(name)
+    return m
+
+
+def _fit_predict(model, Xtr, ytr, gtr, Xte, gte, fit_groups):
+    if isinstance(model, TemporalSmoother):
+        model.fit(Xtr, ytr, groups=gtr["take"])
+        return model.predict(Xte, groups=gte)
+    if fit_groups is not None:
+        model.fit(Xtr, ytr, groups=gtr[fit_groups])
+    else:
+        model.fit(Xtr, ytr)
+    return model.predict(Xte)
+
+
+def run(n_subjects=8, takes=4, n_folds=4, T=30, random_state=0, quick=False, log=None, names=None):
+    """Every model's subject-disjoint limb-joint error; returns a dict for the report."""
+    log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
+    data = real_like_pairs(n_subjects, takes, random_state)
+    shape = error_shape(data)
+    log(f"real-like  {len(data.y)} frames, {n_subjects} subjects: input {shape['limb_error_cm']:.2f} cm a limb "
+        f"joint, constant share {shape['constant_share']:.1%}, lag-1 correlation {shape['lag1_correlation']:.3f}")
+    folds = list(GroupKFold(n_folds).split(data.X, data.y, data.subject))
+    table = {"Input": [limb_error(data.y[te], data.X[te]) for _, te in folds]}
+    seconds, extra = {}, {}
+    chosen = models(T, random_state, quick)
+    for name, (make, fit_groups) in chosen.items():
+        if names is not None and name not in names:
+            continue
+        start = time.perf_counter()
+        errs, kept = [], []
+        for tr, te in folds:
+            model = make()
+            pred = _fit_predict(model, data.X[tr], data.y[tr],
+                                {"take": data.groups[tr], "subject": data.subject[tr]}, data.X[te],
+                                data.groups[te], fit_groups)
+            errs.append(limb_error(data.y[te], pred))
+            cascade = getattr(model, "estimator_", model)
+            if isinstance(cascade, CascadeRegressor) and getattr(cascade, "layer_errors_", None) is not None:
+                kept.append((len(cascade.estimators_), [round(100 * e, 3) for e in cascade.layer_errors_]))
+        table[name] = errs
+        seconds[name] = time.perf_counter() - start
+        if kept:
+            extra[name] = kept
+        log(f"real-like  {name:45s} {100 * np.mean(errs):.3f} cm  ({seconds[name]:.0f}s)")
+    return {"shape": shape, "cm": {k: 100 * float(np.mean(v)) for k, v in table.items()},
+            "cm_per_fold": {k: [100 * e for e in v] for k, v in table.items()},
+            "seconds": seconds, "cascade_layers": extra,
+            "config": {"n_subjects": n_subjects, "takes": takes, "n_folds": n_folds, "n_estimators": T,
+                       "random_state": random_state, "n_frames": int(len(data.y))}}
+
+
+def markdown(result):
+    """The table of :func:`run` as Markdown, each model against the input and against RFR."""
+    cm, shape = result["cm"], result["shape"]
+    cfg = result["config"]
+    lines = [
+        "## Real-tracker-like pairs",
+        "",
+        f"Generated lifts with the `kinect-sdk-v1-paired` error ({cfg['n_frames']} frames, {cfg['n_subjects']} "
+        f"subjects, {cfg['n_folds']} subject-disjoint folds, {cfg['n_estimators']} trees unless said, 15 Hz): "
+        f"input {shape['limb_error_cm']:.2f} cm a limb joint, {shape['constant_share']:.0%} of it a constant "
+        f"per-joint offset, lag-1 correlation {shape['lag1_correlation']:.3f}. Error per limb joint (12 joints).",
+        "",
+        "| model | error per joint (cm) | vs input | vs RFR |",
+        "|---|---|---|---|",
+    ]
+    for name, value in cm.items():
+        lines.append(f"| {name} | {value:.3f} | {value / cm['Input']:.3f} | {value / cm.get('RFR', np.nan):.3f} |")
+    if result.get("cascade_layers"):
+        lines += ["", "Cascade layers kept per fold, with each layer's out-of-fold error (cm):", ""]
+        for name, kept in result["cascade_layers"].items():
+            lines.append(f"- {name}: " + "; ".join(f"{n} kept, {errs}" for n, errs in kept))
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--only", nargs="*", help="model names to run")
+    args = parser.parse_args(argv)
+    kw = dict(n_subjects=6, takes=4, n_folds=3, quick=True) if args.quick else {}
+    result = run(**kw, names=args.only)
+    print(markdown(result))
+    return result
+
+
+if __name__ == "__main__":
+    main()
