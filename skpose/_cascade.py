@@ -60,14 +60,13 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
         over-corrects on new sequences; ``cv=3, learning_rate=0.5`` is a good
         start.
     check_layers : bool, default=True
-        With ``cv``: keep a later layer only when it lowers the out-of-fold
-        error (the mean joint error of the out-of-fold predictions, after
-        ``learning_rate``) of the layers before it; the first layer that does
-        not is dropped with all after it, so the cascade cannot do worse out
-        of fold than its first layer. Its out-of-fold predictions are made
-        before the layer is fitted, so a dropped layer costs no full fit. The
-        errors are kept in ``layer_errors_``. Without ``cv`` there is nothing
-        out of fold to judge by and every layer is kept.
+        With ``cv``: first fit the same cascade without the first fold of
+        ``cv`` and score each of its stages on that held-out fold (mean joint
+        error); then keep only the leading layers that each lowered that
+        error, so the cascade cannot do worse out of fold than its first
+        layer. The errors are kept in ``layer_errors_``. It costs one more
+        cascade fit on ``(k - 1) / k`` of the data. Without ``cv`` there is
+        nothing out of fold to judge by and every layer is kept.
     n_jobs : int, default=None
         Folds of the out-of-fold training (with ``cv``) fitted in parallel,
         through joblib: under ``joblib.parallel_config(backend="dask")`` they
@@ -83,10 +82,11 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
     ----------
     estimators_ : list of estimators
         The fitted layers that were kept (at most ``n_layers``).
-    layer_errors_ : ndarray of shape (n_layers_tried,) or None
-        With ``cv``: the out-of-fold mean joint error (world units) of the
-        cascade after each layer tried; the last entry is the rejected
-        layer's when ``check_layers`` dropped one. ``None`` without ``cv``.
+    layer_errors_ : ndarray of shape (n_layers,) or None
+        With ``cv`` and ``check_layers``: the mean joint error (world units)
+        on the first held-out fold after each layer of the probe cascade;
+        ``len(estimators_)`` is the number of leading layers that each
+        lowered it. ``None`` otherwise.
     n_features_in_ : int
 
     Examples
@@ -98,7 +98,12 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
     >>> rfrc.fit(data.X, data.y, groups=data.groups).predict(data.X[:2]).shape
     (2, 60)
     >>> [stage.shape for stage in rfrc.staged_predict(data.X[:2])]
-    [(2, 60), (2, 60)]
+    [(2, 60)]
+    >>> bool(rfrc.layer_errors_[1] >= rfrc.layer_errors_[0])  # 4 takes: a second layer did not help
+    True
+    >>> unchecked = CascadeRegressor(OffsetForestRegressor(n_estimators=10, random_state=0), cv=2, check_layers=False)
+    >>> len(unchecked.fit(data.X, data.y, groups=data.groups).estimators_)
+    2
     """
 
     __metadata_request__fit = {"groups": True}
@@ -159,37 +164,47 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
         if groups is not None:
             groups = check_groups(groups, X.shape[0])
         cv = None if self.cv is None else sequence_cv(self.cv, groups)
-        checking = cv is not None and self.check_layers
+        n_layers = self.n_layers
+        self.layer_errors_ = None
+        if cv is not None and self.check_layers and n_layers > 1:
+            self.layer_errors_ = self._probe(X, y, groups, cv)
+            n_layers = 1
+            while n_layers < self.n_layers and self.layer_errors_[n_layers] < self.layer_errors_[n_layers - 1]:
+                n_layers += 1
         self.estimators_ = []
-        errors = []
         current = None
-        for layer in range(self.n_layers):
+        for layer in range(n_layers):
             Xi = self._layer_input(X, current)
-            step_name = f"(layer {layer + 1} of {self.n_layers})"
-            last = layer + 1 == self.n_layers
-            step = est = None
-            if layer == 0:  # never judged: fitted first, as without the check
-                est = self._fit_layer(base, Xi, y, step_name)
-            if cv is not None and (not last or (checking and layer > 0)):
-                with timed("CascadeRegressor", f"{step_name} out-of-fold predictions", self.verbose):
-                    step = self._shrink(current, out_of_fold_predict(base, Xi, y, groups, cv, n_jobs=self.n_jobs))
-                errors.append(_mean_joint_error(y, step))
-                if checking and layer > 0 and not errors[-1] < errors[-2]:
-                    break  # this layer would make the out-of-fold error worse: stop before fitting it
-            if est is None:
-                est = self._fit_layer(base, Xi, y, step_name)
+            step_name = f"(layer {layer + 1} of {n_layers})"
+            with timed("CascadeRegressor", f"{step_name} fit", self.verbose):
+                est = clone(base).fit(Xi, y)
             self.estimators_.append(est)
-            if not last:
-                if step is None:
-                    with timed("CascadeRegressor", f"{step_name} in-sample predictions", self.verbose):
-                        step = self._shrink(current, est.predict(Xi))
-                current = step
-        self.layer_errors_ = np.asarray(errors) if cv is not None else None
+            if layer + 1 < n_layers:
+                what = "in-sample predictions" if cv is None else "out-of-fold predictions"
+                with timed("CascadeRegressor", f"{step_name} {what}", self.verbose):
+                    if cv is None:
+                        step = est.predict(Xi)
+                    else:
+                        step = out_of_fold_predict(base, Xi, y, groups, cv, n_jobs=self.n_jobs)
+                current = self._shrink(current, step)
         return self
 
-    def _fit_layer(self, base, Xi, y, step_name):
-        with timed("CascadeRegressor", f"{step_name} fit", self.verbose):
-            return clone(base).fit(Xi, y)
+    def _probe(self, X, y, groups, cv):
+        """Errors after each layer of the same cascade fitted without the first fold and scored on it.
+
+        Not the layers' own out-of-fold predictions: those are made by models
+        trained on other layers' out-of-fold inputs, and on the paper's data
+        they call a second layer harmful that helps on new sequences. A whole
+        cascade trained on the other folds and scored on held-out sequences
+        repeats what fit and predict do, on less data.
+        """
+        train, held = next(iter(cv.split(X, y, groups)))
+        # an explicit list of splits indexes the whole X: on the subset, as many folds by sequence
+        inner = self.cv if isinstance(self.cv, Integral) or hasattr(self.cv, "split") else cv.get_n_splits()
+        probe = clone(self).set_params(cv=inner, check_layers=False, verbose=0)
+        with timed("CascadeRegressor", "(check_layers) fit without the first fold", self.verbose):
+            probe.fit(X[train], y[train], groups=None if groups is None else groups[train])
+        return np.array([_mean_joint_error(y[held], stage) for stage in probe.staged_predict(X[held])])
 
     def _shrink(self, current, step):
         # layer 0 takes its full prediction; later layers a fraction of their correction

@@ -82,23 +82,30 @@ def test_learning_rate_shrinks_later_corrections():
 
 def test_check_layers_keeps_only_layers_that_help_out_of_fold():
     from skpose._cascade import _mean_joint_error
-    from skpose._folds import out_of_fold_predict, sequence_cv
 
-    # toy targets: the residual after one layer is noise, which a second layer only fits
     checked = CascadeRegressor(_forest(), n_layers=3, cv=3).fit(X, Y, groups=G)
     free = CascadeRegressor(_forest(), n_layers=3, cv=3, check_layers=False).fit(X, Y, groups=G)
-    first = _forest().fit(X, Y)
-    oof = out_of_fold_predict(_forest(), X, Y, G, sequence_cv(3, G))
-    assert checked.layer_errors_[0] == pytest.approx(_mean_joint_error(Y, oof))
+    # the errors are those of the same cascade fitted without the first fold, scored on it
+    train, held = next(GroupKFold(3).split(X, Y, G))
+    probe = CascadeRegressor(_forest(), n_layers=3, cv=3, check_layers=False).fit(X[train], Y[train], groups=G[train])
+    expected = [_mean_joint_error(Y[held], p) for p in probe.staged_predict(X[held])]
+    np.testing.assert_allclose(checked.layer_errors_, expected)
     kept = len(checked.estimators_)
-    assert len(free.estimators_) == 3 and len(checked.layer_errors_) == min(kept + 1, 3)
     errors = checked.layer_errors_
-    assert np.all(np.diff(errors[:kept]) < 0)  # every kept layer lowered the out-of-fold error
-    if kept < 3:
-        assert errors[kept] >= errors[kept - 1]  # the first rejected layer did not
-    assert kept == 1  # on this data the second layer does worse out of fold
-    np.testing.assert_array_equal(checked.predict(X[:5]), first.predict(X[:5]))
-    np.testing.assert_array_equal(free.estimators_[0].predict(X[:5]), first.predict(X[:5]))
+    assert np.all(np.diff(errors[:kept]) < 0) and (kept == 3 or errors[kept] >= errors[kept - 1])
+    assert kept < 3  # toy targets: the residual after a layer is mostly noise
+    # the kept layers are the unchecked cascade's first ones
+    for a, b in zip(checked.staged_predict(X[:5]), free.staged_predict(X[:5])):
+        np.testing.assert_array_equal(a, b)
+    assert len(free.estimators_) == 3 and free.layer_errors_ is None
     # without cv nothing is judged
     in_sample = CascadeRegressor(_forest()).fit(X, Y)
     assert in_sample.layer_errors_ is None and len(in_sample.estimators_) == 2
+
+
+def test_check_layers_keeps_a_layer_that_helps():
+    # a layer of stumps leaves a smooth, learnable residual for the next
+    stump = OffsetForestRegressor(n_estimators=8, max_depth=1, random_state=0)
+    Xb, Yb, _, Gb = toy_skeletons(n_frames=40, n_sequences=9, random_state=5)
+    model = CascadeRegressor(stump, n_layers=3, cv=3).fit(Xb, Yb, groups=Gb)
+    assert len(model.estimators_) >= 2 and model.layer_errors_[1] < model.layer_errors_[0]

@@ -17,7 +17,7 @@ def test_silent_by_default(capsys):
 
 def test_forest_cascade_and_smoother_report_their_steps(capsys, monkeypatch):
     layer = OffsetForestRegressor(2, random_state=0, verbose=2)
-    model = TemporalSmoother(CascadeRegressor(layer, cv=2, verbose=1), bandwidth=1.0, verbose=1)
+    model = TemporalSmoother(CascadeRegressor(layer, cv=2, check_layers=False, verbose=1), bandwidth=1.0, verbose=1)
     model.fit(X, Y, groups=G)
     assert model.estimator_.estimators_[0].forest_.verbose == 2
     out = capsys.readouterr().out
