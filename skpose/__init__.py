@@ -38,7 +38,8 @@ The method, step by step (paper section and equations -> module):
   ``_leaves``; compact pickles -> ``_compact``
 * per-tree candidates and their kernel density P(D) (Eq. 5, 16) -> ``_candidates``,
   ``_density``
-* the cascade RFRC (Eq. 7-12) -> ``_cascade``
+* the cascade RFRC (Eq. 7-12) -> ``_cascade``; a corrector adapted to one person
+  from a few paired frames -> ``_calibrate``
 * the temporal energy (Eq. 13-18) and its minimisers -> ``_energy`` (numpy
   reference) and ``_kernels`` (compiled twin, module-level so numba's cache
   finds it; loaded lazily through ``_fastpath``); the model RFRT / RFRCT ->
@@ -83,6 +84,7 @@ Where to change what:
 """
 
 from ._candidates import Candidates, candidates
+from ._calibrate import PersonCalibration
 from ._cascade import CascadeRegressor
 from ._filters import HoltFilter, OneEuroFilter
 from ._info import show_versions
@@ -131,6 +133,7 @@ __all__ = [
     "LeafTable",
     "NearestExemplarRegressor",
     "OffsetForestRegressor",
+    "PersonCalibration",
     "OneEuroFilter",
     "OffsetRegressor",
     "TemporalSmoother",

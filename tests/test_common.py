@@ -130,6 +130,7 @@ EXPECTED_FAILED_CHECKS: dict[str, dict[str, str]] = {
     "OffsetForestRegressor": {c: _reason(c) for c in _REGRESSOR},
     "NearestExemplarRegressor": {c: _reason(c) for c in _REGRESSOR},
     "CascadeRegressor": {c: _reason(c) for c in _REGRESSOR},
+    "PersonCalibration": {c: _reason(c) for c in _REGRESSOR},
     "OneEuroFilter": {c: _reason(c) for c in _REGRESSOR},
     "HoltFilter": {c: _reason(c) for c in _REGRESSOR},
     "TemporalSmoother": {
@@ -165,6 +166,7 @@ CHECK_PARAMS = {
         "regressor": make_pipeline(skpose.SkeletonNormalizer(), KNeighborsRegressor(3))
     },
     "CascadeRegressor": lambda: {"estimator": skpose.OffsetForestRegressor()},
+    "PersonCalibration": lambda: {"estimator": skpose.OffsetForestRegressor()},
     "TemporalSmoother": lambda: {"estimator": skpose.OffsetForestRegressor()},
 }
 
