@@ -28,9 +28,10 @@ import time
 
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin
+from sklearn.frozen import FrozenEstimator
 from sklearn.model_selection import GroupKFold
 
-from skpose import KINECT20, CascadeRegressor, OffsetForestRegressor, TemporalSmoother
+from skpose import KINECT20, CascadeRegressor, OffsetForestRegressor, PersonCalibration, TemporalSmoother
 from skpose.datasets import TRACKERS, make_swings
 
 _SDK = TRACKERS["kinect-sdk-v1"]
@@ -105,8 +106,12 @@ def models(T=30, rs=0, quick=False):
             lambda: CascadeRegressor(_rfr(T, rs), cv=3, learning_rate=0.5, check_layers=False), "take"),
         "RFRC (out-of-fold by subject, no check)": (
             lambda: CascadeRegressor(_rfr(T, rs), cv=3, learning_rate=0.5, check_layers=False), "subject"),
+        "RFRC (out-of-fold by take, checked)": (
+            lambda: CascadeRegressor(_rfr(T, rs), cv=3, learning_rate=0.5), "take"),
         "RFRC (out-of-fold by subject, checked)": (
             lambda: CascadeRegressor(_rfr(T, rs), cv=3, learning_rate=0.5), "subject"),
+        "RFRCT (out-of-fold by take, checked)": (
+            lambda: TemporalSmoother(CascadeRegressor(_rfr(T, rs), cv=3, learning_rate=0.5)), "take"),
         "RFRT (defaults)": (lambda: TemporalSmoother(_rfr(T, rs)), "take"),
         "RFRCT (paper cascade, defaults)": (lambda: TemporalSmoother(CascadeRegressor(_rfr(T, rs))), "take"),
         "extra-trees": (lambda: _forest(T, rs, ensemble="extra-trees", bootstrap=None), None),
@@ -142,6 +147,33 @@ def _fit_predict(model, Xtr, ytr, gtr, Xte, gte, fit_groups):
     return model.predict(Xte)
 
 
+def calibration(data, folds, makers, seconds=(1.0, 3.0, 10.0), frame_rate=15.0):
+    """Per-subject calibration: a new person's first seconds of paired frames give a per-joint offset.
+
+    For every held-out subject, :class:`~skpose.PersonCalibration` on the
+    frozen model learns its mean residual over the first ``s`` seconds of the
+    subject's first take; the subject's *other* takes are scored, with and
+    without the offset.
+    """
+    out = {}
+    for name, make in makers.items():
+        rows = {s: [] for s in (0.0,) + tuple(seconds)}
+        for tr, te in folds:
+            model = make().fit(data.X[tr], data.y[tr])
+            for subject in np.unique(data.subject[te]):
+                mine = te[data.subject[te] == subject]
+                takes = list(dict.fromkeys(data.groups[mine].tolist()))
+                first, rest = mine[data.groups[mine] == takes[0]], mine[data.groups[mine] != takes[0]]
+                pred = model.predict(data.X[rest])
+                for s in rows:
+                    n = int(round(s * frame_rate))
+                    cal = pred if n == 0 else PersonCalibration(FrozenEstimator(model)).fit(
+                        data.X[first][:n], data.y[first][:n]).predict(data.X[rest])
+                    rows[s].append((len(rest), limb_error(data.y[rest], cal)))
+        out[name] = {s: 100 * float(np.average([e for _, e in v], weights=[k for k, _ in v])) for s, v in rows.items()}
+    return out
+
+
 def run(n_subjects=8, takes=4, n_folds=4, T=30, random_state=0, quick=False, log=None, names=None):
     """Every model's subject-disjoint limb-joint error; returns a dict for the report."""
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
@@ -166,13 +198,20 @@ def run(n_subjects=8, takes=4, n_folds=4, T=30, random_state=0, quick=False, log
             errs.append(limb_error(data.y[te], pred))
             cascade = getattr(model, "estimator_", model)
             if isinstance(cascade, CascadeRegressor) and getattr(cascade, "layer_errors_", None) is not None:
-                kept.append((len(cascade.estimators_), [round(100 * e, 3) for e in cascade.layer_errors_]))
+                kept.append((len(cascade.estimators_), [round(100 * float(e), 3) for e in cascade.layer_errors_]))
         table[name] = errs
         seconds[name] = time.perf_counter() - start
         if kept:
             extra[name] = kept
         log(f"real-like  {name:45s} {100 * np.mean(errs):.3f} cm  ({seconds[name]:.0f}s)")
+    start = time.perf_counter()
+    calibrated = calibration(data, folds, {
+        "RFR": lambda: _rfr(T, random_state),
+        "extra-trees": lambda: _forest(T, random_state, ensemble="extra-trees", bootstrap=None),
+    }) if names is None or "calibration" in names else {}
+    log(f"real-like  per-subject calibration {calibrated}  ({time.perf_counter() - start:.0f}s)")
     return {"shape": shape, "cm": {k: 100 * float(np.mean(v)) for k, v in table.items()},
+            "calibration_cm": calibrated,
             "cm_per_fold": {k: [100 * e for e in v] for k, v in table.items()},
             "seconds": seconds, "cascade_layers": extra,
             "config": {"n_subjects": n_subjects, "takes": takes, "n_folds": n_folds, "n_estimators": T,
@@ -200,7 +239,21 @@ def markdown(result):
         lines += ["", "Cascade layers kept per fold, with each layer's out-of-fold error (cm):", ""]
         for name, kept in result["cascade_layers"].items():
             lines.append(f"- {name}: " + "; ".join(f"{n} kept, {errs}" for n, errs in kept))
+    if result.get("calibration_cm"):
+        lines += ["", "Per-subject calibration: the mean residual over a held-out subject's first seconds of "
+                  "paired frames (first take), added to the model's output on their other takes (cm):", "",
+                  "| model | " + " | ".join("none" if s == 0 else f"{s:g} s" for s in
+                                           next(iter(result["calibration_cm"].values()))) + " |",
+                  "|---|" + "---|" * len(next(iter(result["calibration_cm"].values())))]
+        for name, row in result["calibration_cm"].items():
+            lines.append(f"| {name} | " + " | ".join(f"{v:.3f}" for v in row.values()) + " |")
     return "\n".join(lines) + "\n"
+
+
+def paper_config(quick, random_state=0):
+    """The arguments of :func:`run` for ``benchmarks/paper.py`` (``--quick`` or not)."""
+    size = dict(n_subjects=6, takes=4, n_folds=3, quick=True) if quick else {}
+    return {**size, "random_state": random_state}
 
 
 def main(argv=None):
@@ -208,8 +261,7 @@ def main(argv=None):
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--only", nargs="*", help="model names to run")
     args = parser.parse_args(argv)
-    kw = dict(n_subjects=6, takes=4, n_folds=3, quick=True) if args.quick else {}
-    result = run(**kw, names=args.only)
+    result = run(**paper_config(args.quick), names=args.only)
     print(markdown(result))
     return result
 

@@ -51,6 +51,7 @@ from skpose.datasets import load_paper_splits, make_swings
 from skpose.metrics import mean_sum_joint_error, per_joint_error, tag_rms_error
 
 from paper_report import figures, markdown
+import _real_like
 
 # The paper's numbers (Sec. 4.1.2, 4.2.2, Table 1). RFRA is shown only as a bar.
 PAPER = {
@@ -87,6 +88,11 @@ STEP_SHARE = {
     "full": {"data": 0.005, "skeleton": 0.63, "skeleton sweeps": 0.135, "exemplar coverage": 0.118, "tags": 0.026,
              "tag training size": 0.042, "tag sweeps": 0.022, "throw": 0.005, "runtime": 0.013, "figures": 0.004},
 }
+
+
+# The real-tracker-like table (benchmarks/_real_like.py) runs after the paper's steps;
+# its share is an estimate, not yet measured by a whole run.
+STEP_SHARE["quick"]["real-like"] = STEP_SHARE["full"]["real-like"] = 0.1
 
 
 def _clock(seconds):
@@ -586,10 +592,12 @@ def main(argv=None):
     results["runtime_ms_per_frame"] = runtime(data, cfg, log, tag_params)
     log.step("figures")
     results["figures"] = figures(results, data, out_dir, log)
+    log.step("real-like")
+    results["real_like"] = _real_like.run(**_real_like.paper_config(args.quick, args.random_state), log=log)
     log.step(None)
     results["step_s"] = log.steps
     results["elapsed_s"] = time.perf_counter() - log.start
-    report = markdown(results)
+    report = markdown(results) + "\n" + _real_like.markdown(results["real_like"])
     (out_dir / "paper.md").write_text(report)
     (out_dir / "paper.json").write_text(json.dumps(_public(results), indent=2))
     print(report)
