@@ -106,6 +106,8 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
     2
     """
 
+    # files from before ``check_layers`` kept every layer
+    _defaults_before_it_existed = {"check_layers": False}
     __metadata_request__fit = {"groups": True}
 
     _parameter_constraints = {
@@ -199,8 +201,9 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
         repeats what fit and predict do, on less data.
         """
         train, held = next(iter(cv.split(X, y, groups)))
-        # an explicit list of splits indexes the whole X: on the subset, as many folds by sequence
-        inner = self.cv if isinstance(self.cv, Integral) or hasattr(self.cv, "split") else cv.get_n_splits()
+        # A splitter or a list of splits was made for the whole X (a list indexes it, a GroupKFold
+        # may want more sequences than the subset has): on the subset, as many folds by sequence.
+        inner = self.cv if isinstance(self.cv, Integral) else cv.get_n_splits(X, y, groups)
         probe = clone(self).set_params(cv=inner, check_layers=False, verbose=0)
         with timed("CascadeRegressor", "(check_layers) fit without the first fold", self.verbose):
             probe.fit(X[train], y[train], groups=None if groups is None else groups[train])

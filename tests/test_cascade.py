@@ -109,3 +109,13 @@ def test_check_layers_keeps_a_layer_that_helps():
     Xb, Yb, _, Gb = toy_skeletons(n_frames=40, n_sequences=9, random_state=5)
     model = CascadeRegressor(stump, n_layers=3, cv=3).fit(Xb, Yb, groups=Gb)
     assert len(model.estimators_) >= 2 and model.layer_errors_[1] < model.layer_errors_[0]
+
+
+def test_check_layers_probe_works_when_the_splitter_wants_more_sequences_than_are_left():
+    # two sequences, GroupKFold(2): the probe trains on one sequence, where no GroupKFold(2)
+    # exists, so it splits that sequence in time instead of failing
+    two = G < 2
+    model = CascadeRegressor(_forest(), cv=GroupKFold(2)).fit(X[two], Y[two], groups=G[two])
+    assert model.layer_errors_.shape == (2,) and 1 <= len(model.estimators_) <= 2
+    listed = CascadeRegressor(_forest(), cv=list(GroupKFold(2).split(X[two], Y[two], G[two])))
+    assert listed.fit(X[two], Y[two], groups=G[two]).layer_errors_.shape == (2,)
