@@ -90,6 +90,12 @@ STEP_SHARE = {
 }
 
 
+# The paper's forest (a random forest on bootstrap samples) in every experiment here, whatever
+# OffsetForestRegressor's default ensemble: the tables reproduce the paper's method. The
+# ensemble table of docs/results.rst compares the two forests.
+PAPER_FOREST = {"ensemble": "random-forest", "bootstrap": True}
+
+
 # The real-tracker-like table (benchmarks/_real_like.py) runs after the paper's steps;
 # its share is an estimate, not yet measured by a whole run.
 STEP_SHARE["quick"]["real-like"] = STEP_SHARE["full"]["real-like"] = 0.1
@@ -277,7 +283,7 @@ def skeleton_experiments(data, cfg, log):
     Xtr, ytr, gtr, Xte, yte, gte = c.X_train, c.y_train, c.groups_train, c.X_test, c.y_test, c.groups_test
     rs, nj = cfg["random_state"], cfg["n_jobs"]
     T, leaf = cfg["n_estimators"], cfg["min_samples_leaf"]
-    forest = lambda **kw: OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj, **kw)
+    forest = lambda **kw: OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj, **{**PAPER_FOREST, **kw})
     paper_cascade = lambda: CascadeRegressor(forest(), n_layers=cfg["n_layers"])
     oof_cascade = lambda: CascadeRegressor(forest(), n_layers=cfg["n_layers"], cv=3, learning_rate=0.5)
     run = _Runner("skeleton", "msJE", mean_sum_joint_error, (Xtr, ytr, gtr), (Xte, yte, gte), log,
@@ -375,7 +381,7 @@ def skeleton_sweeps(data, cfg, log):
     names = ("RFR", "RFRC") if cfg["sweep_cascade"] else ("RFR",)
 
     def evaluate(T, leaf):
-        base = OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj)
+        base = OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj, **PAPER_FOREST)
         models = [base, CascadeRegressor(base, n_layers=cfg["n_layers"])][: len(names)]
         return [mean_sum_joint_error(c.y_test, m.fit(c.X_train, c.y_train).predict(c.X_test)) for m in models]
 
@@ -399,7 +405,7 @@ def exemplar_coverage(cfg, log):
         train = make_swings(n, random_state=rs + n)
         out["train_frames"].append(int(len(train.X)))
         out["K-SYS"].append(mean_sum_joint_error(test.y, baselines.ksys_regressor().fit(train.X, train.y).predict(test.X)))
-        rfr = OffsetForestRegressor(cfg["n_estimators"], min_samples_leaf=cfg["min_samples_leaf"], random_state=rs, n_jobs=nj)
+        rfr = OffsetForestRegressor(cfg["n_estimators"], min_samples_leaf=cfg["min_samples_leaf"], random_state=rs, n_jobs=nj, **PAPER_FOREST)
         out["RFR"].append(mean_sum_joint_error(test.y, rfr.fit(train.X, train.y).predict(test.X)))
         log(f"coverage  {n} training swings: K-SYS {out['K-SYS'][-1]:.4f}  RFR {out['RFR'][-1]:.4f}"
             f"  (input {out['Input']:.4f})")
@@ -413,7 +419,7 @@ def tag_experiments(data, cfg, log):
     t = data.tagging
     Xtr, ytr, gtr, Xte, yte, gte = t.X_train, t.tags_train, t.groups_train, t.X_test, t.tags_test, t.groups_test
     rs = cfg["random_state"]
-    rfr_tag = lambda: baselines.rfr_tagger(cfg["n_estimators"], cfg["min_samples_leaf"], random_state=rs)
+    rfr_tag = lambda: baselines.rfr_tagger(cfg["n_estimators"], cfg["min_samples_leaf"], random_state=rs, **PAPER_FOREST)
     run = _Runner("tags", "RMS", tag_rms_error, (Xtr, ytr, gtr), (Xte, yte, gte), log)
 
     run("K-SYS", baselines.ksys_tagger())
@@ -455,7 +461,7 @@ def tag_training_size(data, cfg, log, tag_params):
             train_seqs = np.concatenate([folds[i] for i in chosen])
             tr = np.isin(g, train_seqs)
             te = ~tr
-            forest = baselines.rfr_tagger(10, cfg["min_samples_leaf"], random_state=cfg["random_state"] + rep)
+            forest = baselines.rfr_tagger(10, cfg["min_samples_leaf"], random_state=cfg["random_state"] + rep, **PAPER_FOREST)
             rfrt = TemporalSmoother(forest, bounds=(0.0, 1.0), **tag_params).fit(X[tr], y[tr], groups=g[tr])
             scores["RFRT"].append(tag_rms_error(y[te], rfrt.predict(X[te], groups=g[te])))
             ksys = baselines.ksys_tagger().fit(X[tr], y[tr])
@@ -472,7 +478,7 @@ def tag_sweeps(data, cfg, log, tag_params):
     rs = cfg["random_state"]
 
     def evaluate(T, leaf):
-        forest = baselines.rfr_tagger(T, leaf, random_state=rs).fit(t.X_train, t.tags_train)
+        forest = baselines.rfr_tagger(T, leaf, random_state=rs, **PAPER_FOREST).fit(t.X_train, t.tags_train)
         rfrt = TemporalSmoother(FrozenEstimator(forest), bounds=(0.0, 1.0), **tag_params)
         rfrt.fit(t.X_train, t.tags_train, groups=t.groups_train)
         return [tag_rms_error(t.tags_test, forest.predict(t.X_test)),
@@ -485,7 +491,7 @@ def throw_experiment(cfg, log):
     """Sec. 4.2.2: the football throw, RFRT vs K-SYS (tags)."""
     rs = cfg["random_state"]
     t = load_paper_splits(scale=cfg["throw_scale"], action="throw", random_state=rs).tagging
-    forest = lambda: baselines.rfr_tagger(cfg["n_estimators"], cfg["min_samples_leaf"], random_state=rs)
+    forest = lambda: baselines.rfr_tagger(cfg["n_estimators"], cfg["min_samples_leaf"], random_state=rs, **PAPER_FOREST)
     params, _, _ = tune_smoother(forest, t.X_train, t.tags_train, t.groups_train, cfg["tag_grid"],
                                  bounds=(0.0, 1.0), random_state=rs, fraction=cfg["validation_fraction"])
     rfrt = TemporalSmoother(forest(), bounds=(0.0, 1.0), **params).fit(t.X_train, t.tags_train, groups=t.groups_train)
@@ -524,10 +530,10 @@ def runtime(data, cfg, log, tag_params):
 
     out = {"RFR (skeleton)": {}, "RFRT (tag)": {}}
     for T in (10, 20, 30) if cfg["quick"] else (10, 20, 30, 50):
-        rfr = OffsetForestRegressor(T, min_samples_leaf=cfg["min_samples_leaf"], random_state=rs, n_jobs=1)
+        rfr = OffsetForestRegressor(T, min_samples_leaf=cfg["min_samples_leaf"], random_state=rs, n_jobs=1, **PAPER_FOREST)
         rfr.fit(c.X_train, c.y_train)
         out["RFR (skeleton)"][str(T)] = per_frame(lambda x: rfr.predict(x[None]), frames_c)
-        rfrt = TemporalSmoother(baselines.rfr_tagger(T, cfg["min_samples_leaf"], random_state=rs),
+        rfrt = TemporalSmoother(baselines.rfr_tagger(T, cfg["min_samples_leaf"], random_state=rs, **PAPER_FOREST),
                                 bounds=(0.0, 1.0), **tag_params).fit(t.X_train, t.tags_train, groups=t.groups_train)
         stream = rfrt.stream()
         out["RFRT (tag)"][str(T)] = per_frame(stream.update, frames_t)

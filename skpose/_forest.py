@@ -42,11 +42,13 @@ def make_forest(ensemble, bootstrap=None, **params):
 
 @fill_doc
 class OffsetForestRegressor(_BaseOffsetRegressor):
-    """Random forest regression of normalised joint offsets, RFR (Shen et al. 2012).
+    """Forest regression of normalised joint offsets, RFR (Shen et al. 2012).
 
     Learns :math:`f: H(ST) \\to D` with :math:`D = (GT - ST) / \\lambda(ST)`
-    (Sec. 3.2, Eq. 3) using scikit-learn's :class:`~sklearn.ensemble.RandomForestRegressor`
-    (squared-error splits, i.e. Eq. 4), and predicts
+    (Sec. 3.2, Eq. 3) using scikit-learn's
+    :class:`~sklearn.ensemble.ExtraTreesRegressor` (by default) or the paper's
+    :class:`~sklearn.ensemble.RandomForestRegressor` (``ensemble``; both with
+    squared-error splits, i.e. Eq. 4), and predicts
     :math:`CT = ST + \\lambda(ST) f(H(ST))` (Eq. 6). Each tree's leaf mean
     :math:`F_t(H(ST))` is a candidate; together they form the kernel density
     :math:`P_{H(ST)}(D)` of Eq. 5, which :meth:`log_density` evaluates and
@@ -69,14 +71,19 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         paper-sized generated correction set, msJE 1.549 instead of 1.650 at
         half the fitting time (``benchmarks/paper.py`` reports both).
     max_samples : int or float, default=None
-    bootstrap : bool or None, default=True
+    bootstrap : bool or None, default=None
         ``None`` takes the ensemble's own default: resampling for the random
         forest, the whole training set for extra-trees.
-    ensemble : {"random-forest", "extra-trees"}, default="random-forest"
+    ensemble : {"random-forest", "extra-trees"}, default="extra-trees"
         scikit-learn's :class:`~sklearn.ensemble.RandomForestRegressor` (the
-        paper's, best split of each tried feature) or
+        paper's, best split of each tried feature; ``ensemble="random-forest",
+        bootstrap=True`` is the paper's RFR) or
         :class:`~sklearn.ensemble.ExtraTreesRegressor` (a random threshold
-        per tried feature: smoother leaf means). Both fill the same leaf table,
+        per tried feature: smoother leaf means). Extra-trees is the default:
+        lower error on the paper-style generated splits, on generated pairs
+        with real-tracker-like error and on the real paired recordings of
+        issue 17, and three to five times faster to fit (the tables are in
+        ``docs/results.rst``, "Ensemble"). Both fill the same leaf table,
         so candidates, :meth:`log_density`, the cascade, the smoother,
         persistence and ONNX export work the same.
     include_confidence : bool, default=True
@@ -144,8 +151,8 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         min_samples_leaf=5,
         max_features=0.5,
         max_samples=None,
-        bootstrap=True,
-        ensemble="random-forest",
+        bootstrap=None,
+        ensemble="extra-trees",
         include_confidence=True,
         sensor_features=False,
         target="offset",
@@ -192,6 +199,8 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         return self.forest_.feature_importances_
 
     _derived_attributes = ("leaf_table_",)
+    # files from before ``ensemble`` hold a random forest grown on bootstrap samples
+    _defaults_before_it_existed = {"ensemble": "random-forest"}
 
     def _rebuild_derived(self):
         if hasattr(self, "forest_"):

@@ -17,10 +17,14 @@ class DerivedStateMixin:
 
     A file written before a parameter existed (``verbose`` came after skpose
     0.1.0) loads with that parameter at its default, so the model predicts,
-    clones and shows its parameters as a new one would.
+    clones and shows its parameters as a new one would. A parameter whose
+    default would give another model than the file's when refitted names, in
+    ``_defaults_before_it_existed``, the value that reproduces the old
+    behaviour (``ensemble="random-forest"``: there was only that forest).
     """
 
     _derived_attributes = ()
+    _defaults_before_it_existed = {}
 
     def __getstate__(self):
         state = dict(super().__getstate__())  # Python 3.11 hands over the live __dict__
@@ -30,7 +34,7 @@ class DerivedStateMixin:
 
     def __setstate__(self, state):
         defaults = {
-            name: p.default
+            name: self._defaults_before_it_existed.get(name, p.default)
             for name, p in inspect.signature(type(self).__init__).parameters.items()
             if p.default is not inspect.Parameter.empty and name not in state
         }

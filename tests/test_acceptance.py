@@ -16,6 +16,8 @@ from skpose.datasets import load_paper_splits
 from skpose.metrics import mean_sum_joint_error, tag_rms_error
 
 GRID = {"bandwidth": [0.03, 0.3, 1.0], "alpha": [0.3, 0.5]}
+# The paper's forest, as benchmarks/paper.py grows it whatever the default ensemble
+PAPER_FOREST = {"ensemble": "random-forest", "bootstrap": True}
 
 
 @pytest.fixture(scope="module")
@@ -51,8 +53,8 @@ def test_rfr_beats_the_input_and_ksys(data):
 
 def test_temporal_constraint_improves_forest_and_cascade(data):
     c = data.correction
-    make_rfr = lambda: OffsetForestRegressor(20, random_state=0)
-    make_rfrc = lambda: CascadeRegressor(OffsetForestRegressor(20, random_state=0))
+    make_rfr = lambda: OffsetForestRegressor(20, random_state=0, **PAPER_FOREST)
+    make_rfrc = lambda: CascadeRegressor(OffsetForestRegressor(20, random_state=0, **PAPER_FOREST))
     results = {}
     for name, make in (("RFR", make_rfr), ("RFRC", make_rfrc)):
         params = _tuned(make, c.X_train, c.y_train, c.groups_train)
@@ -62,6 +64,20 @@ def test_temporal_constraint_improves_forest_and_cascade(data):
         results[name + "T"] = mean_sum_joint_error(c.y_test, smoothed.predict(c.X_test, groups=c.groups_test))
     assert results["RFRT"] < results["RFR"]
     assert results["RFRCT"] < results["RFRC"]
+
+
+def test_default_extra_trees_beat_the_paper_forest_and_keep_the_temporal_gain(data):
+    # measured: RFR 1.898 (random forest) -> 1.680 (extra-trees), RFRT with bandwidth='auto' 1.674.
+    # The hold-out grid of the test above picks h=0.3 for extra-trees, worse than RFR (1.764), so
+    # with the default forest the temporal gain holds for the 'auto' bandwidth, not for that grid
+    c = data.correction
+    paper = OffsetForestRegressor(20, random_state=0, **PAPER_FOREST).fit(c.X_train, c.y_train)
+    default = OffsetForestRegressor(20, random_state=0).fit(c.X_train, c.y_train)
+    smoothed = TemporalSmoother(OffsetForestRegressor(20, random_state=0)).fit(c.X_train, c.y_train, groups=c.groups_train)
+    e_paper = mean_sum_joint_error(c.y_test, paper.predict(c.X_test))
+    e_default = mean_sum_joint_error(c.y_test, default.predict(c.X_test))
+    assert e_default < 0.95 * e_paper
+    assert mean_sum_joint_error(c.y_test, smoothed.predict(c.X_test, groups=c.groups_test)) < e_default
 
 
 def test_temporal_tags_beat_forest_and_ksys(data):

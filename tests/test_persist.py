@@ -134,6 +134,9 @@ def test_files_of_skpose_0_1_0_still_load():
         np.testing.assert_array_equal(_out(old[name]), _out(fresh), err_msg=name)
     # parameters added since (verbose) take their defaults: the old model clones and refits
     assert clone(old["rfrct"]).get_params()["estimator__verbose"] == 0
+    # ... except where the default would refit another model: 0.1.0 had one forest and kept every layer
+    assert old["rfr"].get_params()["ensemble"] == "random-forest" and old["rfr"].forest_.bootstrap is True
+    assert clone(old["rfrct"]).get_params()["estimator__check_layers"] is False
 
 
 def test_a_missing_skops_is_named_with_the_extra(monkeypatch, tmp_path):

@@ -8,6 +8,8 @@ Run with skpose 0.1.0 on the path (``git archive eaef6b4``), from the tests fold
 
 def models():
     """The models, fitted; the test fits them again with the current skpose and compares."""
+    import inspect
+
     from sklearn.ensemble import RandomForestRegressor
     from sklearn.pipeline import make_pipeline
 
@@ -16,10 +18,14 @@ def models():
 
     X, Y, tags, groups = toy_skeletons(n_frames=20, n_sequences=2, random_state=0)
     small = {"n_estimators": 2, "max_depth": 4, "random_state": 0}
+    cascade = {"cv": 2}
+    if "ensemble" in inspect.signature(OffsetForestRegressor).parameters:
+        # refitted now: 0.1.0's only forest, and its cascade kept every layer
+        small["ensemble"], cascade["check_layers"] = "random-forest", False
     tagger = make_pipeline(SkeletonNormalizer(), RandomForestRegressor(2, max_depth=4, random_state=0))
     return {
         "rfr": OffsetForestRegressor(**small).fit(X, Y),
-        "rfrct": TemporalSmoother(CascadeRegressor(OffsetForestRegressor(**small), cv=2), bandwidth=1.0)
+        "rfrct": TemporalSmoother(CascadeRegressor(OffsetForestRegressor(**small), **cascade), bandwidth=1.0)
         .fit(X, Y, groups=groups),
         "tagger": tagger.fit(X, tags),
     }
