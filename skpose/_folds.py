@@ -15,7 +15,7 @@ from sklearn.base import clone
 from sklearn.model_selection import GroupKFold, KFold, check_cv
 from sklearn.utils.parallel import Parallel, delayed
 
-__all__ = ["sequence_cv", "out_of_fold_predict"]
+__all__ = ["sequence_cv", "fit_on_folds", "out_of_fold_predict"]
 
 
 def sequence_cv(cv, groups):
@@ -39,6 +39,27 @@ def _fit_predict(estimator, X, y, train, test, params):
     # very same object.
     model = estimator.fit(X[train], y[train], **params)
     return np.asarray(model.predict(X[test]), dtype=np.float64).reshape(len(test), -1)
+
+
+def _fit_rows(estimator, X, y, train, params):
+    return estimator.fit(X[train], y[train], **params)
+
+
+def _rows_of(fit_params, n, train):
+    return {k: (np.asarray(v)[train] if np.ndim(v) and len(v) == n else v) for k, v in fit_params.items()}
+
+
+def fit_on_folds(estimator, X, y, splits, fit_params=None, n_jobs=None):
+    """A fitted clone of ``estimator`` per ``(train, test)`` split, on its train rows (through joblib).
+
+    Per-row entries of ``fit_params`` are split with the rows, as in
+    :func:`out_of_fold_predict`.
+    """
+    fit_params = fit_params or {}
+    n = X.shape[0]
+    return Parallel(n_jobs=n_jobs)(
+        delayed(_fit_rows)(clone(estimator), X, y, train, _rows_of(fit_params, n, train)) for train, _ in splits
+    )
 
 
 def out_of_fold_predict(estimator, X, y, groups, cv, fit_params=None, n_jobs=None):

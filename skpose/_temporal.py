@@ -21,7 +21,7 @@ from ._bones import length_keeper
 from ._candidates import candidate_source
 from ._causal import SequenceModelMixin, run_causal
 from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smooth_offline
-from ._folds import out_of_fold_predict, sequence_cv
+from ._folds import fit_on_folds, sequence_cv
 from ._forest import default_estimator
 from ._scale import world_unit
 from ._state import DerivedStateMixin
@@ -74,7 +74,13 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         training sequences (see ``_auto_bandwidth``; it costs two extra fits on
         half the data each). The paper's values are ``h_D = 0.01`` (skeletons)
         and ``h_Y = 0.03`` (tags); ``GridSearchCV`` over ``bandwidth`` and
-        ``alpha`` usually does a little better than ``"auto"``.
+        ``alpha`` usually does a little better than ``"auto"``. ``"auto"`` then
+        checks the choice out of fold: on each half, the smoother over the
+        model fitted on the other half against that model's per-frame output;
+        when smoothing does not lower the squared error there, ``predict`` and
+        ``stream`` give the per-frame output (``per_frame_``). A tracker whose
+        error is smooth in time, as a real one's on a new person, leaves the
+        smoother little noise to remove and some lag to add.
     bounds : (low, high) or None, default=None
         Box constraint on every output, e.g. ``(0, 1)`` for tags. A smoother
         with bounds is a tagger: skeleton targets (``3 J`` columns) are refused
@@ -110,6 +116,10 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         The fitted clone of ``estimator``.
     bandwidth_ : float
         The bandwidth used.
+    per_frame_ : bool
+        True when ``bandwidth="auto"`` found that smoothing did not help out of
+        fold: the outputs are then the wrapped model's per-frame ones
+        (the mean of its candidates), bounded and bone-projected as usual.
     n_outputs_ : int
     n_features_in_ : int
 
@@ -225,9 +235,12 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         self.n_outputs_ = 1 if y.ndim == 1 else y.shape[1]
         with timed("TemporalSmoother", f"(step 2 of {n_steps}) candidate tables", self.verbose):
             self._rebuild_derived()
+        self.per_frame_ = False
         if self.bandwidth == "auto":
             with timed("TemporalSmoother", "(step 3 of 3) bandwidth='auto' (out-of-fold fits)", self.verbose):
-                self.bandwidth_ = self._auto_bandwidth(X, y, groups, params)
+                held_out = self._held_out_models(X, y, groups, params)
+                self.bandwidth_ = self._auto_bandwidth(X, y, groups, held_out)
+                self.per_frame_ = not self._smoothing_helps(X, y, groups, held_out)
         else:
             self.bandwidth_ = float(self.bandwidth)
         return self
@@ -242,7 +255,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
                 "shape (n_frames,), or use bounds=None to smooth corrected skeletons."
             )
 
-    def _auto_bandwidth(self, X, y, groups, params):
+    def _auto_bandwidth(self, X, y, groups, held_out):
         """The bandwidth whose broad-regime smoothing gain suits the training motion.
 
         For a wide kernel the energy is nearly quadratic and the causal optimum is
@@ -261,7 +274,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         if not seqs:
             return 1.0
         v2 = np.mean(np.concatenate([np.sum(np.diff(Y[r], axis=0) ** 2, axis=1) for r in seqs]))
-        r = self._residual_variance(X, y, g, params)
+        r = self._residual_variance(X, y, held_out)
         alpha = float(self.alpha)
         if alpha >= 1.0 or alpha <= 0.0 or r <= 0.0:
             return 1.0  # no temporal trade-off to balance
@@ -272,14 +285,38 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         unit = float(np.median(world_unit(scale)))
         return float(max(np.sqrt(sigma2), 1e-3) / unit)
 
-    def _residual_variance(self, X, y, groups, params):
+    def _held_out_models(self, X, y, groups, params):
+        """``[(rows, model)]``: models that did not see their rows, for ``bandwidth="auto"``.
+
+        Two folds by sequence (one sequence: its two halves in time); a
+        ``FrozenEstimator`` is its own held-out model, its training data being
+        elsewhere.
+        """
+        if isinstance(self._base(), FrozenEstimator):
+            return [(np.arange(X.shape[0]), self.estimator_)]
+        g = check_groups(groups, X.shape[0])
+        splits = list(sequence_cv(2, g).split(X, y, g))
+        models = fit_on_folds(self._base(), X, y, splits, params, n_jobs=self.n_jobs)
+        return [(test, model) for (_, test), model in zip(splits, models)]
+
+    @staticmethod
+    def _residual_variance(X, y, held_out):
         Y = y.reshape(y.shape[0], -1)
-        base = self._base()
-        if isinstance(base, FrozenEstimator):
-            pred = self.estimator_.predict(X)
-        else:  # two folds by sequence; one sequence: its two halves in time
-            pred = out_of_fold_predict(base, X, y, groups, sequence_cv(2, groups), params, n_jobs=self.n_jobs)
-        return float(np.mean(np.sum((np.asarray(pred).reshape(Y.shape) - Y) ** 2, axis=1)))
+        sq = [np.sum((np.asarray(m.predict(X[rows])).reshape(len(rows), -1) - Y[rows]) ** 2) for rows, m in held_out]
+        return float(np.sum(sq) / Y.shape[0])
+
+    def _smoothing_helps(self, X, y, groups, held_out):
+        """Whether smoothing at ``bandwidth_`` lowers the held-out squared error below the per-frame output."""
+        Y = y.reshape(y.shape[0], -1)
+        g = check_groups(groups, X.shape[0])
+        smoothed = per_frame = 0.0
+        for rows, model in held_out:
+            probe = clone(self).set_params(estimator=FrozenEstimator(model), bandwidth=self.bandwidth_, verbose=0)
+            probe.fit(X[rows], y[rows], groups=g[rows])
+            smoothed += np.sum((probe.predict(X[rows], groups=g[rows]).reshape(len(rows), -1) - Y[rows]) ** 2)
+            probe.per_frame_ = True
+            per_frame += np.sum((probe.predict(X[rows], groups=g[rows]).reshape(len(rows), -1) - Y[rows]) ** 2)
+        return bool(smoothed < per_frame)
 
     # -------------------------------------------------------------- helpers
     _derived_attributes = ("_source", "_keeper")
@@ -321,6 +358,8 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
 
     def _next(self, inputs, state):
         C, inv_s2 = inputs
+        if getattr(self, "per_frame_", False):  # files from before it: smoothing
+            return self._kept(self._first(C), state[1:])
         y = minimize_frames(C, inv_s2, state[0], float(self.alpha), self._bounds(), float(self.tol), int(self.max_iter))
         return self._kept(y, state[1:])
 
@@ -337,7 +376,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         offline = self.mode == "offline"
         what = "predict, causal pass" if offline else "predict"
         out = run_causal(self, inputs, seqs, self.n_outputs_, Progress("TemporalSmoother", what, n, self.verbose))
-        if offline:
+        if offline and not getattr(self, "per_frame_", False):
             C, inv_s2 = inputs
             progress = Progress("TemporalSmoother", "predict, offline pass", n, self.verbose)
             done = 0

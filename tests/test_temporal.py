@@ -177,3 +177,53 @@ def test_frozen_estimator_tuning_does_not_refit(routing):
     ).fit(X, Y, groups=G)
     assert search.best_params_["bandwidth"] in (0.02, 0.5)
     assert np.array_equal(forest.leaf_table_.values, before)
+
+
+def _noisy(kind, seed=0):
+    """X with white per-frame noise, or with a constant per-sequence bias no smoothing removes."""
+    rng = np.random.default_rng(seed)
+    Xn = X.copy()
+    if kind == "white":
+        Xn[:, :60] += rng.normal(0, 0.03, (len(X), 60))
+    else:
+        Xn[:, :60] += rng.normal(0, 0.05, (G.max() + 1, 60))[G]
+    return Xn
+
+
+def test_auto_bandwidth_falls_back_to_the_per_frame_model_when_smoothing_does_not_help_out_of_fold():
+    smooth = TemporalSmoother(OffsetForestRegressor(8, random_state=0)).fit(_noisy("smooth"), Y, groups=G)
+    assert smooth.per_frame_ is True
+    Xs = _noisy("smooth")
+    out = smooth.predict(Xs, groups=G)
+    np.testing.assert_allclose(out, smooth.estimator_.predict(Xs), atol=1e-9)  # the candidates' mean
+    stream = smooth.stream()
+    rows = np.flatnonzero(G == G[0])
+    np.testing.assert_allclose(np.array([stream.update(x) for x in Xs[rows]]), out[rows], atol=1e-12)
+    # offline smoothing has no lag, and here it helps; fallen back, it gives the per-frame output too
+    offline = TemporalSmoother(OffsetForestRegressor(8, random_state=0), mode="offline").fit(Xs, Y, groups=G)
+    assert offline.per_frame_ is False and not np.allclose(offline.predict(Xs, groups=G), out)
+    offline.per_frame_ = True
+    np.testing.assert_allclose(offline.predict(Xs, groups=G), out, atol=1e-9)
+    # white per-frame noise is what smoothing removes: kept
+    white = TemporalSmoother(OffsetForestRegressor(8, random_state=0)).fit(_noisy("white"), Y, groups=G)
+    assert white.per_frame_ is False
+    assert not np.allclose(white.predict(_noisy("white"), groups=G), white.estimator_.predict(_noisy("white")))
+    # a given bandwidth is used as given
+    assert TemporalSmoother(OffsetForestRegressor(8, random_state=0), bandwidth=1.0).fit(
+        _noisy("smooth"), Y, groups=G).per_frame_ is False
+
+
+def test_the_fallback_check_is_the_held_out_comparison(monkeypatch):
+    # the decision is exactly "smoothed held-out squared error < per-frame held-out squared error"
+    from skpose import _temporal
+
+    seen = []
+    original = _temporal.TemporalSmoother._smoothing_helps
+
+    def spy(self, *args):
+        seen.append(original(self, *args))
+        return seen[-1]
+
+    monkeypatch.setattr(_temporal.TemporalSmoother, "_smoothing_helps", spy)
+    model = TemporalSmoother(OffsetForestRegressor(8, random_state=0)).fit(_noisy("smooth"), Y, groups=G)
+    assert seen == [not model.per_frame_]
