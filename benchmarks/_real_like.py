@@ -87,6 +87,10 @@ class JointMeanOffset(RegressorMixin, BaseEstimator):
         return X[:, :60] + self.offset_
 
 
+#: Every sensor-relative feature group, "relative_depth" included.
+SENSOR_ALL = ["field_of_view", "distance", "facing", "size", "relative_depth"]
+
+
 def _forest(T, rs, **kw):
     return OffsetForestRegressor(T, random_state=rs, **kw)
 
@@ -121,9 +125,13 @@ def models(T=30, rs=0, quick=False):
             lambda: _forest(T, rs, ensemble="extra-trees", bootstrap=None, sensor_features=True), None),
         "extra-trees + sensor + relative depth": (
             lambda: _forest(T, rs, ensemble="extra-trees", bootstrap=None,
-                            sensor_features=["field_of_view", "distance", "facing", "size", "relative_depth"]), None),
+                            sensor_features=SENSOR_ALL), None),
         "extra-trees + sensor, 100 trees": (
             lambda: _forest(100, rs, ensemble="extra-trees", bootstrap=None, sensor_features=True), None),
+        "extra-trees RFRC (out-of-fold by subject, checked)": (
+            lambda: CascadeRegressor(_forest(T, rs), cv=3, learning_rate=0.5), "subject"),
+        "extra-trees + sensor + relative depth, RFRT": (
+            lambda: TemporalSmoother(_forest(T, rs, sensor_features=SENSOR_ALL)), "take"),
         "default OffsetForestRegressor": (lambda: _forest(T, rs), None),
         "default RFRC": (lambda: CascadeRegressor(_forest(T, rs)), "subject"),
         "default RFRT": (lambda: TemporalSmoother(_forest(T, rs)), "take"),
@@ -183,19 +191,21 @@ def run(n_subjects=8, takes=4, n_folds=4, T=30, random_state=0, quick=False, log
         f"joint, constant share {shape['constant_share']:.1%}, lag-1 correlation {shape['lag1_correlation']:.3f}")
     folds = list(GroupKFold(n_folds).split(data.X, data.y, data.subject))
     table = {"Input": [limb_error(data.y[te], data.X[te]) for _, te in folds]}
-    seconds, extra = {}, {}
+    seconds, extra, smoothers = {}, {}, {}
     chosen = models(T, random_state, quick)
     for name, (make, fit_groups) in chosen.items():
         if names is not None and name not in names:
             continue
         start = time.perf_counter()
-        errs, kept = [], []
+        errs, kept, smoothing = [], [], []
         for tr, te in folds:
             model = make()
             pred = _fit_predict(model, data.X[tr], data.y[tr],
                                 {"take": data.groups[tr], "subject": data.subject[tr]}, data.X[te],
                                 data.groups[te], fit_groups)
             errs.append(limb_error(data.y[te], pred))
+            if isinstance(model, TemporalSmoother):
+                smoothing.append((round(model.bandwidth_, 3), bool(model.per_frame_)))
             cascade = getattr(model, "estimator_", model)
             if isinstance(cascade, CascadeRegressor) and getattr(cascade, "layer_errors_", None) is not None:
                 kept.append((len(cascade.estimators_), [round(100 * float(e), 3) for e in cascade.layer_errors_]))
@@ -203,6 +213,8 @@ def run(n_subjects=8, takes=4, n_folds=4, T=30, random_state=0, quick=False, log
         seconds[name] = time.perf_counter() - start
         if kept:
             extra[name] = kept
+        if smoothing:
+            smoothers[name] = smoothing
         log(f"real-like  {name:45s} {100 * np.mean(errs):.3f} cm  ({seconds[name]:.0f}s)")
     start = time.perf_counter()
     calibrated = calibration(data, folds, {
@@ -213,7 +225,7 @@ def run(n_subjects=8, takes=4, n_folds=4, T=30, random_state=0, quick=False, log
     return {"shape": shape, "cm": {k: 100 * float(np.mean(v)) for k, v in table.items()},
             "calibration_cm": calibrated,
             "cm_per_fold": {k: [100 * e for e in v] for k, v in table.items()},
-            "seconds": seconds, "cascade_layers": extra,
+            "seconds": seconds, "cascade_layers": extra, "smoothers": smoothers,
             "config": {"n_subjects": n_subjects, "takes": takes, "n_folds": n_folds, "n_estimators": T,
                        "random_state": random_state, "n_frames": int(len(data.y))}}
 
@@ -239,6 +251,10 @@ def markdown(result):
         lines += ["", "Cascade layers kept per fold, with each layer's out-of-fold error (cm):", ""]
         for name, kept in result["cascade_layers"].items():
             lines.append(f"- {name}: " + "; ".join(f"{n} kept, {errs}" for n, errs in kept))
+    if result.get("smoothers"):
+        lines += ["", "Smoothers per fold: (bandwidth_, per_frame_), per_frame_ = smoothing did not help out of fold:", ""]
+        for name, runs in result["smoothers"].items():
+            lines.append(f"- {name}: " + "; ".join(f"{h}, {p}" for h, p in runs))
     if result.get("calibration_cm"):
         lines += ["", "Per-subject calibration: the mean residual over a held-out subject's first seconds of "
                   "paired frames (first take), added to the model's output on their other takes (cm):", "",

@@ -66,10 +66,11 @@ def test_temporal_constraint_improves_forest_and_cascade(data):
     assert results["RFRCT"] < results["RFRC"]
 
 
-def test_default_extra_trees_beat_the_paper_forest_and_keep_the_temporal_gain(data):
-    # measured: RFR 1.898 (random forest) -> 1.680 (extra-trees), RFRT with bandwidth='auto' 1.674.
-    # The hold-out grid of the test above picks h=0.3 for extra-trees, worse than RFR (1.764), so
-    # with the default forest the temporal gain holds for the 'auto' bandwidth, not for that grid
+def test_default_extra_trees_beat_the_paper_forest_and_auto_smoothing_never_loses(data):
+    # measured: RFR 1.898 (random forest) -> 1.680 (extra-trees). Smoothing extra-trees at the
+    # 'auto' bandwidth would give 1.674, but its out-of-fold check (two halves of the training
+    # sequences) finds no gain and falls back to the per-frame forest: RFRT == RFR here. The
+    # hold-out grid of the test above picks h=0.3 for extra-trees, worse than RFR (1.764).
     c = data.correction
     paper = OffsetForestRegressor(20, random_state=0, **PAPER_FOREST).fit(c.X_train, c.y_train)
     default = OffsetForestRegressor(20, random_state=0).fit(c.X_train, c.y_train)
@@ -77,7 +78,7 @@ def test_default_extra_trees_beat_the_paper_forest_and_keep_the_temporal_gain(da
     e_paper = mean_sum_joint_error(c.y_test, paper.predict(c.X_test))
     e_default = mean_sum_joint_error(c.y_test, default.predict(c.X_test))
     assert e_default < 0.95 * e_paper
-    assert mean_sum_joint_error(c.y_test, smoothed.predict(c.X_test, groups=c.groups_test)) < e_default
+    assert mean_sum_joint_error(c.y_test, smoothed.predict(c.X_test, groups=c.groups_test)) <= e_default
 
 
 def test_temporal_tags_beat_forest_and_ksys(data):
