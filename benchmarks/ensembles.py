@@ -1,0 +1,47 @@
+"""The two forests on the paper's generated splits: correction msJE and tag RMS (docs/results.rst, "Ensemble").
+
+    python benchmarks/ensembles.py            # 30 trees, random_state 0 and 1 of load_paper_splits
+
+The real-tracker-like side of the comparison is ``benchmarks/_real_like.py``
+(rows "RFR", "extra-trees", "extra-trees, bootstrap").
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from skpose import OffsetForestRegressor, baselines
+from skpose.datasets import load_paper_splits
+from skpose.metrics import mean_sum_joint_error, tag_rms_error
+
+#: name -> the forest's keywords
+FORESTS = {
+    "random forest (the paper's)": {"ensemble": "random-forest", "bootstrap": True},
+    "extra-trees, bootstrap": {"ensemble": "extra-trees", "bootstrap": True},
+    "extra-trees (default)": {"ensemble": "extra-trees", "bootstrap": False},
+}
+
+
+def run(n_estimators=30, seeds=(0, 1)):
+    out = {}
+    for rs in seeds:
+        c, t = (s := load_paper_splits(random_state=rs)).correction, s.tagging
+        out[f"input, splits {rs}"] = {"msJE": mean_sum_joint_error(c.y_test, c.X_test[:, :60])}
+        for name, kw in FORESTS.items():
+            rfr = OffsetForestRegressor(n_estimators, random_state=0, **kw).fit(c.X_train, c.y_train)
+            tagger = baselines.rfr_tagger(n_estimators, random_state=0, **kw).fit(t.X_train, t.tags_train)
+            out[f"{name}, splits {rs}"] = {"msJE": mean_sum_joint_error(c.y_test, rfr.predict(c.X_test)),
+                                           "tag RMS": tag_rms_error(t.tags_test, tagger.predict(t.X_test))}
+    return out
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--trees", type=int, default=30)
+    args = parser.parse_args(argv)
+    print(json.dumps(run(args.trees), indent=1))
+
+
+if __name__ == "__main__":
+    main()
