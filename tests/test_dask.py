@@ -133,7 +133,10 @@ def test_cascade_out_of_fold_layers_on_cluster(client, data, monkeypatch):
     X, y, groups, X_test, _ = data
 
     def make(n_jobs):
-        return CascadeRegressor(OffsetForestRegressor(6, random_state=0), cv=3, learning_rate=0.5, n_jobs=n_jobs)
+        # unchecked: the check's probe cascade fits on a subset first and may keep one layer,
+        # leaving no out-of-fold layer on the whole X to watch
+        return CascadeRegressor(OffsetForestRegressor(6, random_state=0), cv=3, learning_rate=0.5,
+                                check_layers=False, n_jobs=n_jobs)
 
     local = make(1).fit(X, y, groups=groups)
     with on_cluster(client, monkeypatch) as record:
@@ -154,9 +157,9 @@ def test_smoother_auto_bandwidth_on_cluster(client, data, monkeypatch):
     local = make(1).fit(X, y, groups=groups)
     with on_cluster(client, monkeypatch) as record:
         remote = make(-1).fit(X, y, groups=groups)
-    assert_ran_on_workers(client, record, "_fit_predict", 2)
+    assert_ran_on_workers(client, record, "_fit_rows", 2)  # the two held-out halves' models
     assert record.times_scattered(lambda a: a.shape == X.shape) == 1
-    assert remote.bandwidth_ == local.bandwidth_
+    assert remote.bandwidth_ == local.bandwidth_ and remote.per_frame_ == local.per_frame_
     # numpy's minimiser for both: compiling numba's would take longer than the whole module
     monkeypatch.setenv("SKPOSE_DISABLE_NUMBA", "1")
     np.testing.assert_array_equal(
