@@ -224,7 +224,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
 
 
 def default_estimator(estimator):
-    """``estimator``, or the paper's RFR (``OffsetForestRegressor()``) when it is None.
+    """``estimator``, or ``OffsetForestRegressor()`` (RFR, on extra-trees by default) when it is None.
 
     The default of every meta-estimator that wraps an offset model.
     """
