@@ -20,6 +20,12 @@ from ._verbose import VERBOSE, timed
 __all__ = ["CascadeRegressor"]
 
 
+def _mean_joint_error(y, pred):
+    """Mean Euclidean joint error of (n, 3 J) rows, the score ``check_layers`` compares layers by."""
+    d = (np.asarray(pred) - y).reshape(len(y), -1, 3)
+    return float(np.sqrt(np.sum(d * d, axis=-1)).mean())
+
+
 class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
     """Cascaded offset regression, RFRC (Shen et al. 2012, Sec. 3.3.3).
 
@@ -53,6 +59,14 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
         Out-of-fold training learns real residuals, which a full step
         over-corrects on new sequences; ``cv=3, learning_rate=0.5`` is a good
         start.
+    check_layers : bool, default=True
+        With ``cv``: first fit the same cascade without the first fold of
+        ``cv`` and score each of its stages on that held-out fold (mean joint
+        error); then keep only the leading layers that each lowered that
+        error, so the cascade cannot do worse out of fold than its first
+        layer. The errors are kept in ``layer_errors_``. It costs one more
+        cascade fit on ``(k - 1) / k`` of the data. Without ``cv`` there is
+        nothing out of fold to judge by and every layer is kept.
     n_jobs : int, default=None
         Folds of the out-of-fold training (with ``cv``) fitted in parallel,
         through joblib: under ``joblib.parallel_config(backend="dask")`` they
@@ -67,7 +81,12 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
     Attributes
     ----------
     estimators_ : list of estimators
-        The fitted layers.
+        The fitted layers that were kept (at most ``n_layers``).
+    layer_errors_ : ndarray of shape (n_layers,) or None
+        With ``cv`` and ``check_layers``: the mean joint error (world units)
+        on the first held-out fold after each layer of the probe cascade;
+        ``len(estimators_)`` is the number of leading layers that each
+        lowered it. ``None`` otherwise.
     n_features_in_ : int
 
     Examples
@@ -79,9 +98,16 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
     >>> rfrc.fit(data.X, data.y, groups=data.groups).predict(data.X[:2]).shape
     (2, 60)
     >>> [stage.shape for stage in rfrc.staged_predict(data.X[:2])]
-    [(2, 60), (2, 60)]
+    [(2, 60)]
+    >>> bool(rfrc.layer_errors_[1] >= rfrc.layer_errors_[0])  # 4 takes: a second layer did not help
+    True
+    >>> unchecked = CascadeRegressor(OffsetForestRegressor(n_estimators=10, random_state=0), cv=2, check_layers=False)
+    >>> len(unchecked.fit(data.X, data.y, groups=data.groups).estimators_)
+    2
     """
 
+    # files from before ``check_layers`` kept every layer
+    _defaults_before_it_existed = {"check_layers": False}
     __metadata_request__fit = {"groups": True}
 
     _parameter_constraints = {
@@ -89,15 +115,19 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
         "n_layers": [Interval(Integral, 1, None, closed="left")],
         "cv": ["cv_object", None],
         "learning_rate": [Interval(Real, 0, 1, closed="right")],
+        "check_layers": ["boolean"],
         "n_jobs": [Integral, None],
         "verbose": VERBOSE,
     }
 
-    def __init__(self, estimator=None, n_layers=2, *, cv=None, learning_rate=1.0, n_jobs=None, verbose=0):
+    def __init__(
+        self, estimator=None, n_layers=2, *, cv=None, learning_rate=1.0, check_layers=True, n_jobs=None, verbose=0
+    ):
         self.estimator = estimator
         self.n_layers = n_layers
         self.cv = cv
         self.learning_rate = learning_rate
+        self.check_layers = check_layers
         self.n_jobs = n_jobs
         self.verbose = verbose
 
@@ -136,15 +166,22 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
         if groups is not None:
             groups = check_groups(groups, X.shape[0])
         cv = None if self.cv is None else sequence_cv(self.cv, groups)
+        n_layers = self.n_layers
+        self.layer_errors_ = None
+        if cv is not None and self.check_layers and n_layers > 1:
+            self.layer_errors_ = self._probe(X, y, groups, cv)
+            n_layers = 1
+            while n_layers < self.n_layers and self.layer_errors_[n_layers] < self.layer_errors_[n_layers - 1]:
+                n_layers += 1
         self.estimators_ = []
         current = None
-        for layer in range(self.n_layers):
+        for layer in range(n_layers):
             Xi = self._layer_input(X, current)
-            step_name = f"(layer {layer + 1} of {self.n_layers})"
+            step_name = f"(layer {layer + 1} of {n_layers})"
             with timed("CascadeRegressor", f"{step_name} fit", self.verbose):
                 est = clone(base).fit(Xi, y)
             self.estimators_.append(est)
-            if layer + 1 < self.n_layers:
+            if layer + 1 < n_layers:
                 what = "in-sample predictions" if cv is None else "out-of-fold predictions"
                 with timed("CascadeRegressor", f"{step_name} {what}", self.verbose):
                     if cv is None:
@@ -153,6 +190,24 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
                         step = out_of_fold_predict(base, Xi, y, groups, cv, n_jobs=self.n_jobs)
                 current = self._shrink(current, step)
         return self
+
+    def _probe(self, X, y, groups, cv):
+        """Errors after each layer of the same cascade fitted without the first fold and scored on it.
+
+        Not the layers' own out-of-fold predictions: those are made by models
+        trained on other layers' out-of-fold inputs, and on the paper's data
+        they call a second layer harmful that helps on new sequences. A whole
+        cascade trained on the other folds and scored on held-out sequences
+        repeats what fit and predict do, on less data.
+        """
+        train, held = next(iter(cv.split(X, y, groups)))
+        # A splitter or a list of splits was made for the whole X (a list indexes it, a GroupKFold
+        # may want more sequences than the subset has): on the subset, as many folds by sequence.
+        inner = self.cv if isinstance(self.cv, Integral) else cv.get_n_splits(X, y, groups)
+        probe = clone(self).set_params(cv=inner, check_layers=False, verbose=0)
+        with timed("CascadeRegressor", "(check_layers) fit without the first fold", self.verbose):
+            probe.fit(X[train], y[train], groups=None if groups is None else groups[train])
+        return np.array([_mean_joint_error(y[held], stage) for stage in probe.staged_predict(X[held])])
 
     def _shrink(self, current, step):
         # layer 0 takes its full prediction; later layers a fraction of their correction

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-from sklearn.ensemble import RandomForestRegressor
+from sklearn.ensemble import ExtraTreesRegressor, RandomForestRegressor
+from sklearn.utils._param_validation import StrOptions
 
 from ._compact import compact_trees, restore_trees
 from ._docs import fill_doc
@@ -28,14 +29,27 @@ _FOREST_PARAMS = (
     "verbose",
 )
 
+#: The ``ensemble`` choices: scikit-learn's two forests of regression trees.
+ENSEMBLES = {"random-forest": RandomForestRegressor, "extra-trees": ExtraTreesRegressor}
+
+
+def make_forest(ensemble, bootstrap=None, **params):
+    """An unfitted forest of ``ensemble``; ``bootstrap=None`` means that forest's own default."""
+    cls = ENSEMBLES[ensemble]
+    if bootstrap is not None:
+        params["bootstrap"] = bootstrap
+    return cls(**params)
+
 
 @fill_doc
 class OffsetForestRegressor(_BaseOffsetRegressor):
-    """Random forest regression of normalised joint offsets, RFR (Shen et al. 2012).
+    """Forest regression of normalised joint offsets, RFR (Shen et al. 2012).
 
     Learns :math:`f: H(ST) \\to D` with :math:`D = (GT - ST) / \\lambda(ST)`
-    (Sec. 3.2, Eq. 3) using scikit-learn's :class:`~sklearn.ensemble.RandomForestRegressor`
-    (squared-error splits, i.e. Eq. 4), and predicts
+    (Sec. 3.2, Eq. 3) using scikit-learn's
+    :class:`~sklearn.ensemble.ExtraTreesRegressor` (by default) or the paper's
+    :class:`~sklearn.ensemble.RandomForestRegressor` (``ensemble``; both with
+    squared-error splits, i.e. Eq. 4), and predicts
     :math:`CT = ST + \\lambda(ST) f(H(ST))` (Eq. 6). Each tree's leaf mean
     :math:`F_t(H(ST))` is a candidate; together they form the kernel density
     :math:`P_{H(ST)}(D)` of Eq. 5, which :meth:`log_density` evaluates and
@@ -58,9 +72,26 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         paper-sized generated correction set, msJE 1.549 instead of 1.650 at
         half the fitting time (``benchmarks/paper.py`` reports both).
     max_samples : int or float, default=None
-    bootstrap : bool, default=True
+    bootstrap : bool or None, default=None
+        ``None`` takes the ensemble's own default: resampling for the random
+        forest, the whole training set for extra-trees.
+    ensemble : {"random-forest", "extra-trees"}, default="extra-trees"
+        scikit-learn's :class:`~sklearn.ensemble.RandomForestRegressor` (the
+        paper's, best split of each tried feature; ``ensemble="random-forest",
+        bootstrap=True`` is the paper's RFR) or
+        :class:`~sklearn.ensemble.ExtraTreesRegressor` (a random threshold
+        per tried feature: smoother leaf means). Extra-trees is the default:
+        lower error on the paper-style generated splits, on generated pairs
+        with real-tracker-like error and on the real paired recordings of
+        issue 17, and three to five times faster to fit (the tables are in
+        ``docs/results.rst``, "Ensemble"). Both fill the same leaf table,
+        so candidates, :meth:`log_density`, the cascade, the smoother,
+        persistence and ONNX export work the same.
     include_confidence : bool, default=True
         Use the confidences :math:`c_j` as features besides the bone directions.
+    sensor_features : bool, str or list of str, default=False
+        Also use where the person is relative to the sensor (field of view,
+        distance, facing angle, size); see :class:`SkeletonNormalizer`.
     target : {"offset", "absolute", "exemplar"}, default="offset"
         ``"absolute"`` gives the paper's RFRA baseline (hip-centred GT over
         :math:`\\lambda(GT)`); see :class:`OffsetRegressor`.
@@ -73,7 +104,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
 
     Attributes
     ----------
-    forest_ : RandomForestRegressor
+    forest_ : RandomForestRegressor or ExtraTreesRegressor
         The fitted forest on H(ST) features.
     normalizer_ : SkeletonNormalizer
     leaf_table_ : LeafTable
@@ -107,7 +138,10 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
     _parameter_constraints = {
         **_BaseOffsetRegressor._parameter_constraints,
         **{k: RandomForestRegressor._parameter_constraints[k] for k in _FOREST_PARAMS},
+        "bootstrap": ["boolean", None],
+        "ensemble": [StrOptions(set(ENSEMBLES))],
         "include_confidence": ["boolean"],
+        "sensor_features": SkeletonNormalizer._parameter_constraints["sensor_features"],
         "target": TARGET_CONSTRAINT,
     }
 
@@ -121,8 +155,10 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         min_samples_leaf=5,
         max_features=0.5,
         max_samples=None,
-        bootstrap=True,
+        bootstrap=None,
+        ensemble="extra-trees",
         include_confidence=True,
+        sensor_features=False,
         target="offset",
         skeleton="kinect20",
         n_jobs=None,
@@ -137,7 +173,9 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         self.max_features = max_features
         self.max_samples = max_samples
         self.bootstrap = bootstrap
+        self.ensemble = ensemble
         self.include_confidence = include_confidence
+        self.sensor_features = sensor_features
         self.target = target
         self.skeleton = skeleton
         self.n_jobs = n_jobs
@@ -146,11 +184,12 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
 
     def _fit_regressor(self, batch, D, known=None):
         self.normalizer_ = SkeletonNormalizer(
-            skeleton=self.skeleton, include_confidence=self.include_confidence
+            skeleton=self.skeleton, include_confidence=self.include_confidence,
+            sensor_features=self.sensor_features,
         ).fit(batch.X)
         features = self.normalizer_._features(batch.rows)
         params = {k: getattr(self, k) for k in _FOREST_PARAMS}
-        self.forest_ = RandomForestRegressor(**params).fit(features, D)
+        self.forest_ = make_forest(self.ensemble, **params).fit(features, D)
         if known is not None:
             known_leaf_means(self.forest_, features, D, known)
         self._rebuild_derived()
@@ -166,6 +205,8 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         return self.forest_.feature_importances_
 
     _derived_attributes = ("leaf_table_",)
+    # files from before ``ensemble`` hold a random forest grown on bootstrap samples
+    _defaults_before_it_existed = {"ensemble": "random-forest"}
 
     def _rebuild_derived(self):
         if hasattr(self, "forest_"):
@@ -238,7 +279,7 @@ def known_leaf_means(forest, features, D, known, min_known=None):
 
 
 def default_estimator(estimator):
-    """``estimator``, or the paper's RFR (``OffsetForestRegressor()``) when it is None.
+    """``estimator``, or ``OffsetForestRegressor()`` (RFR, on extra-trees by default) when it is None.
 
     The default of every meta-estimator that wraps an offset model.
     """

@@ -33,8 +33,9 @@ def _onnx():
 
 @pytest.mark.parametrize("model", [
     OffsetForestRegressor(5, random_state=0),
+    OffsetForestRegressor(5, ensemble="extra-trees", random_state=0),
     CascadeRegressor(OffsetForestRegressor(5, random_state=0), cv=2, learning_rate=0.5),
-], ids=["RFR", "RFRC"])
+], ids=["RFR", "extra-trees", "RFRC"])
 def test_corrected_and_candidates_match_predict(model):
     model.fit(TRAIN.X, TRAIN.y, **({"groups": TRAIN.groups} if isinstance(model, CascadeRegressor) else {}))
     out = _run(to_onnx(model, candidates=True))
@@ -78,6 +79,9 @@ def test_what_is_not_exported_is_refused_by_name():
     rfra = OffsetForestRegressor(2, target="absolute", random_state=0).fit(TRAIN.X, TRAIN.y)
     with pytest.raises(NotImplementedError, match="target='absolute'"):
         to_onnx(rfra)
+    sensor = OffsetForestRegressor(2, sensor_features=True, random_state=0).fit(TRAIN.X, TRAIN.y)
+    with pytest.raises(NotImplementedError, match=r"not SkeletonNormalizer with \['sensor_features'\]"):
+        to_onnx(sensor)
     scaled = make_pipeline(SkeletonNormalizer(), StandardScaler(), ExtraTreesRegressor(2)).fit(TRAIN.X, TRAIN.tags)
     with pytest.raises(NotImplementedError, match="not Pipeline.SkeletonNormalizer, StandardScaler"):
         to_onnx(scaled)

@@ -13,6 +13,7 @@ from sklearn.multioutput import MultiOutputRegressor
 
 from helpers import toy_skeletons
 from skpose import (
+    baselines,
     NearestExemplarRegressor,
     OffsetForestRegressor,
     OffsetRegressor,
@@ -149,7 +150,50 @@ def test_fit_errors():
     np.testing.assert_allclose(out[3], bad[3, :60])  # no scale, no correction
 
 
+def test_extra_trees_ensemble_fills_the_same_leaf_table():
+    et = OffsetForestRegressor(n_estimators=8, ensemble="extra-trees", bootstrap=None, random_state=0).fit(X, Y)
+    assert isinstance(et.forest_, ExtraTreesRegressor) and et.forest_.bootstrap is False
+    F = et.normalizer_.transform(X[:7])
+    np.testing.assert_allclose(et.leaf_table_.mean(F), et.forest_.predict(F), rtol=1e-6, atol=1e-7)
+    values, _ = et.predict_candidates(X[:7])
+    np.testing.assert_allclose(values.mean(axis=1), et.predict(X[:7]), rtol=1e-6, atol=1e-6)
+    rf = OffsetForestRegressor(n_estimators=8, ensemble="random-forest", random_state=0).fit(X, Y)
+    assert isinstance(rf.forest_, RandomForestRegressor) and rf.forest_.bootstrap is True
+    # the default is extra-trees on the whole training set (docs/results.rst, "Ensemble")
+    default = OffsetForestRegressor(n_estimators=8, random_state=0).fit(X, Y)
+    assert isinstance(default.forest_, ExtraTreesRegressor) and default.forest_.bootstrap is False
+    np.testing.assert_array_equal(default.predict(X[:7]), et.predict(X[:7]))
+    assert isinstance(baselines.rfr_tagger(4)[-1], ExtraTreesRegressor)
+    assert isinstance(baselines.rfr_regressor(4).fit(X, Y).forest_, RandomForestRegressor)
+    assert not np.allclose(et.predict(X[:7]), rf.predict(X[:7]))
+    # a held-out gain, not just a different forest
+    held = OffsetForestRegressor(n_estimators=20, ensemble="extra-trees", random_state=0).fit(X[TRAIN], Y[TRAIN])
+    assert mean_sum_joint_error(Y[TEST], held.predict(X[TEST])) < mean_sum_joint_error(Y[TEST], X[TEST, :60])
+    with pytest.raises(ValueError, match="'ensemble' parameter"):
+        OffsetForestRegressor(ensemble="boosting").fit(X, Y)
+    with pytest.raises(ValueError, match="ensemble must be"):
+        baselines.rfr_tagger(ensemble="boosting")
+    tagger = baselines.rfr_tagger(4, ensemble="extra-trees", random_state=0).fit(X, TAGS)
+    assert isinstance(tagger[-1], ExtraTreesRegressor)
+    assert candidates(tagger, X[:3]).values.shape == (3, 4)
+
+
 def test_feature_importances_name_the_features():
     model = OffsetForestRegressor(n_estimators=5, random_state=0).fit(X, Y)
     assert model.feature_importances_.shape == (77,)
     assert len(model.normalizer_.get_feature_names_out()) == 77
+
+
+def test_sensor_features_reach_the_forest():
+    model = OffsetForestRegressor(n_estimators=5, sensor_features=["distance", "facing"], random_state=0).fit(X, Y)
+    names = model.normalizer_.get_feature_names_out()
+    assert model.feature_importances_.shape == (80,) and names[-3:].tolist() == [
+        "sensor_distance", "facing_sin", "facing_cos"]
+    assert model.get_params()["sensor_features"] == ["distance", "facing"]
+    moved = X[:5].copy()
+    moved[:, :60] += np.tile([0.0, 0.0, 3.0], 20)  # 3 m further: the same H(ST), another distance
+    plain = OffsetForestRegressor(n_estimators=5, random_state=0).fit(X, Y)
+    np.testing.assert_allclose(plain.predict(moved) - moved[:, :60], plain.predict(X[:5]) - X[:5, :60], atol=1e-9)
+    assert model.forest_.n_features_in_ == 80
+    np.testing.assert_allclose(model.normalizer_.transform(moved)[:, -3] - model.normalizer_.transform(X[:5])[:, -3],
+                               3.0, atol=0.5)

@@ -301,3 +301,33 @@ def test_auto_bandwidth_never_loses_to_the_per_frame_model_out_of_fold():
     # noisy exemplars: the temporal term pays and is kept
     noisy = TemporalSmoother(OffsetForestRegressor(n_estimators=6, random_state=0), alpha=0.5).fit(X, Y, groups=G)
     assert noisy.alpha_ == 0.5
+
+
+def _noisy(kind, seed=0):
+    """X with white per-frame noise, or with a constant per-sequence bias no smoothing removes."""
+    rng = np.random.default_rng(seed)
+    Xn = X.copy()
+    if kind == "white":
+        Xn[:, :60] += rng.normal(0, 0.03, (len(X), 60))
+    else:
+        Xn[:, :60] += rng.normal(0, 0.05, (G.max() + 1, 60))[G]
+    return Xn
+
+
+def test_auto_bandwidth_falls_back_when_the_error_is_constant_in_time():
+    # a per-sequence bias is smooth in time, as a real tracker's error on a new person: nothing to remove
+    Xs = _noisy("smooth")
+    smooth = TemporalSmoother(OffsetForestRegressor(8, random_state=0)).fit(Xs, Y, groups=G)
+    assert smooth.alpha_ == 1.0
+    out = smooth.predict(Xs, groups=G)
+    np.testing.assert_allclose(out, smooth.estimator_.predict(Xs), atol=1e-6)  # the candidates' mean
+    stream = smooth.stream()
+    rows = np.flatnonzero(G == G[0])
+    np.testing.assert_allclose(np.array([stream.update(x) for x in Xs[rows]]), out[rows], atol=1e-12)
+    # white per-frame noise is what smoothing removes: kept
+    white = TemporalSmoother(OffsetForestRegressor(8, random_state=0)).fit(_noisy("white"), Y, groups=G)
+    assert white.alpha_ == white.alpha
+    assert not np.allclose(white.predict(_noisy("white"), groups=G), white.estimator_.predict(_noisy("white")))
+    # a given bandwidth is used as given
+    given = TemporalSmoother(OffsetForestRegressor(8, random_state=0), bandwidth=1.0).fit(Xs, Y, groups=G)
+    assert given.alpha_ == given.alpha and given.bandwidth_ == 1.0
