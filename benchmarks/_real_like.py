@@ -8,11 +8,13 @@ study, 4 subjects, 12 limb joints, 15 Hz; issue 17) have about 7.1 cm of error
 per limb joint, smooth over time, of which a constant per-joint offset
 learned on the other subjects removes 13 % (6.19 cm left), and every subject
 is tracked a little differently. The default ``kinect-sdk-v1`` profile on
-lifts seen from the front gives 8.6 cm, of which the constant removes 19 %:
-its knee and ankle depth bias (a constant) is too large for those pairs.
-:data:`REAL_LIKE` scales the profile's depth bias and slow wander by 0.7,
-which gives 7.2 cm and 12 % (measured by :func:`error_shape`, printed with
-the table), keeping the per-person spread. Every model is scored
+lifts seen from the front gives 6.3 cm, of which the constant removes 1 %:
+it lacks the pairs' per-joint constant (UTKinect, its calibration target,
+has no ground truth to show one). :data:`REAL_LIKE` gives the knees, ankles and feet a depth bias (0.7 x the
+one the SDK profile had before its UTKinect calibration took the sensor's
+tilt into account) and scales the slow wander by 0.7, which gives 7.1 cm
+and 13 % (measured by :func:`error_shape`, printed with the table), keeping
+the per-person spread. Every model is scored
 subject-disjoint (``GroupKFold`` over subjects), as on the real pairs.
 
 The paper benchmark prints this table (``benchmarks/paper.py``, section
@@ -41,7 +43,9 @@ REAL_LIKE = dataclasses.replace(
     _SDK,
     name="kinect-sdk-v1-paired",
     description="kinect-sdk-v1 with the error size and constant share of the paired lifting recordings",
-    depth_bias={k: 0.7 * v for k, v in _SDK.depth_bias.items()},
+    # the paired recordings' constant share needs a per-joint constant: 0.7 x the knee/ankle/foot
+    # depth bias the SDK profile had before the sensor tilt explained UTKinect's deep legs
+    depth_bias={"Knee*": 0.7 * 0.085, "Ankle*": 0.7 * 0.095, "Foot*": 0.7 * 0.095},
     wander={k: 0.7 * v for k, v in _SDK.wander.items()},
 )
 

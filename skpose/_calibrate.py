@@ -96,7 +96,8 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         X : array-like of shape (n_samples, 3 J or 4 J)
             The person's tracked skeletons.
         y : array-like of shape (n_samples, 3 J)
-            Their ground truth.
+            Their ground truth; NaN where a joint has none (that joint's
+            offset is then measured on the frames that know it, or 0).
         **fit_params : dict
             Passed to the corrector's ``fit`` (e.g. ``groups``).
 
@@ -106,7 +107,9 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         """
         self._validate_params()
         sk = get_skeleton(self.skeleton)
-        X, y = validate_skeleton_data(self, X, y, reset=True, skeleton=sk, multi_output=True, y_numeric=True)
+        X, y = validate_skeleton_data(
+            self, X, y, reset=True, skeleton=sk, multi_output=True, y_numeric=True, allow_nan_y=True
+        )
         if y.ndim != 2 or y.shape[1] != sk.n_position_columns:
             raise ValueError(
                 f"y has shape {y.shape}; expected (n_samples, {sk.n_position_columns}) "
@@ -115,7 +118,10 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         self.skeleton_ = sk
         self.estimator_ = clone(default_estimator(self.estimator)).fit(X, y, **fit_params)
         residual = (y - np.asarray(self.estimator_.predict(X), dtype=np.float64)) / self._scale(X)[:, None]
-        self.offset_ = residual.mean(axis=0)
+        # ground truth with gaps: a coordinate never known gets no offset
+        known = np.isfinite(residual)
+        self.offset_ = np.divide(np.where(known, residual, 0.0).sum(axis=0), known.sum(axis=0),
+                                 out=np.zeros(residual.shape[1]), where=known.any(axis=0))
         return self
 
     def predict(self, X, **predict_params):

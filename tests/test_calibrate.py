@@ -39,3 +39,19 @@ def test_unfrozen_estimator_is_fitted_and_errors_are_named():
         PersonCalibration(OffsetForestRegressor(2)).fit(X[:10], Y[:10, :59])
     with pytest.raises(ValueError, match="features"):
         cal.predict(X[:, :70])
+
+
+def test_ground_truth_with_gaps():
+    model = OffsetForestRegressor(10, random_state=0).fit(X[G < 4], Y[G < 4])
+    new_X = X[G >= 4].copy()
+    new_X[:, :60] += np.tile([0.04, -0.02, 0.03], 20)
+    new_Y = Y[G >= 4].copy()
+    gaps = new_Y.copy()
+    gaps[:, 9:12] = np.nan  # joint 3 never known
+    gaps[::2, 21:24] = np.nan  # joint 7 known on every other frame
+    full = PersonCalibration(FrozenEstimator(model)).fit(new_X, new_Y)
+    cal = PersonCalibration(FrozenEstimator(model)).fit(new_X, gaps)
+    assert np.all(np.isfinite(cal.offset_)) and np.all(cal.offset_[9:12] == 0.0)
+    np.testing.assert_allclose(cal.offset_[:9], full.offset_[:9])  # the known joints as without gaps
+    residual = (new_Y[1::2, 21:24] - model.predict(new_X[1::2])[:, 21:24]) / skeleton_scale(new_X[1::2])[:, None]
+    np.testing.assert_allclose(cal.offset_[21:24], residual.mean(axis=0))

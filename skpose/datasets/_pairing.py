@@ -443,14 +443,15 @@ def pair_recordings(
     >>> abs(report.offset - 1.5) < 1 / 30      # within a tracker frame
     True
     >>> round(report.rotation_deg)
-    37
+    38
 
-    The rotation is 3 degrees off, not for want of data: with the exact
+    The rotation is 2 degrees off, not for want of data: with the exact
     skeleton as the tracker it comes out at 40.0. One 9-second swing is
     short, and the simulated tracker's errors depend on the pose, so they
     tilt the fit; over ten such swings the error ranged from 2 to 14 degrees.
     Longer recordings with varied poses pin it down
     (``benchmarks/paired.py``: four swings a session).
+
     >>> int(np.isfinite(y[0]).sum())      # 12 joints x 3 known, the rest NaN
     36
     """
