@@ -133,9 +133,9 @@ def models(T=30, rs=0, quick=False):
         "extra-trees + sensor, 100 trees": (
             lambda: _forest(100, rs, ensemble="extra-trees", bootstrap=None, sensor_features=True), None),
         "extra-trees RFRC (out-of-fold by subject, checked)": (
-            lambda: CascadeRegressor(_forest(T, rs), cv=3, learning_rate=0.5), "subject"),
+            lambda: CascadeRegressor(_forest(T, rs, bootstrap=None), cv=3, learning_rate=0.5), "subject"),
         "extra-trees + sensor + relative depth, RFRT": (
-            lambda: TemporalSmoother(_forest(T, rs, sensor_features=SENSOR_ALL)), "take"),
+            lambda: TemporalSmoother(_forest(T, rs, bootstrap=None, sensor_features=SENSOR_ALL)), "take"),
         "default OffsetForestRegressor": (lambda: _forest(T, rs), None),
         "default RFRC": (lambda: CascadeRegressor(_forest(T, rs)), "subject"),
         "default RFRT": (lambda: TemporalSmoother(_forest(T, rs)), "take"),
@@ -223,7 +223,7 @@ def run(n_subjects=8, takes=4, n_folds=4, T=30, random_state=0, quick=False, log
     start = time.perf_counter()
     calibrated = calibration(data, folds, {
         "RFR": lambda: _rfr(T, random_state),
-        "extra-trees": lambda: _forest(T, random_state, ensemble="extra-trees", bootstrap=None),
+        "extra-trees (default)": lambda: _forest(T, random_state),
     }) if names is None or "calibration" in names else {}
     log(f"real-like  per-subject calibration {calibrated}  ({time.perf_counter() - start:.0f}s)")
     return {"shape": shape, "cm": {k: 100 * float(np.mean(v)) for k, v in table.items()},

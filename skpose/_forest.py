@@ -72,9 +72,12 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         paper-sized generated correction set, msJE 1.549 instead of 1.650 at
         half the fitting time (``benchmarks/paper.py`` reports both).
     max_samples : int or float, default=None
-    bootstrap : bool or None, default=None
-        ``None`` takes the ensemble's own default: resampling for the random
-        forest, the whole training set for extra-trees.
+    bootstrap : bool or None, default=True
+        Grow each tree on a bootstrap sample of the training frames (for
+        both ensembles: extra-trees on bootstrap samples had the lowest
+        error in every column of ``docs/results.rst``, "Ensemble"). ``None``
+        takes the ensemble's own default: resampling for the random forest,
+        the whole training set for extra-trees.
     ensemble : {"random-forest", "extra-trees"}, default="extra-trees"
         scikit-learn's :class:`~sklearn.ensemble.RandomForestRegressor` (the
         paper's, best split of each tried feature; ``ensemble="random-forest",
@@ -155,7 +158,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         min_samples_leaf=5,
         max_features=0.5,
         max_samples=None,
-        bootstrap=None,
+        bootstrap=True,
         ensemble="extra-trees",
         include_confidence=True,
         sensor_features=False,

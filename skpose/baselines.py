@@ -130,14 +130,15 @@ def lr_tagger(alpha=1e-3, skeleton="kinect20"):
 
 def rfr_tagger(
     n_estimators=50, min_samples_leaf=5, random_state=None, skeleton="kinect20", n_jobs=None,
-    ensemble="extra-trees", bootstrap=None,
+    ensemble="extra-trees", bootstrap=True,
 ):
     """Random forest of tags on H(ST) (Eq. 16); its trees are the smoother's candidates.
 
     Extra-trees by default, as :class:`~skpose.OffsetForestRegressor`;
     ``ensemble="random-forest"`` grows the paper's random forest (lower tag
     RMS with extra-trees on the generated tagging splits, see
-    ``docs/results.rst``). ``bootstrap=None`` keeps that forest's own default.
+    ``docs/results.rst``), on bootstrap samples as the paper's forest;
+    ``bootstrap=None`` keeps that forest's own default.
     """
     if ensemble not in ("random-forest", "extra-trees"):
         raise ValueError(f"ensemble must be 'random-forest' or 'extra-trees', got {ensemble!r}.")

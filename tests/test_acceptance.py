@@ -74,18 +74,16 @@ def test_temporal_constraint_improves_forest_and_cascade(data):
     assert results["RFRCT"] < results["RFRC"]
 
 
-def test_default_extra_trees_beat_the_paper_forest_and_auto_smoothing_never_loses(data):
-    # measured on this subset: RFR 1.764 (the paper's random forest) -> 1.742 (extra-trees, the
-    # default). Its out-of-fold check (two halves of the training sequences) finds no gain in
-    # smoothing the default forest at the 'auto' bandwidth and falls back to it (alpha_ = 1):
-    # RFRT == RFR here, never worse.
+def test_auto_smoothing_of_the_default_forest_never_loses(data):
+    # bandwidth="auto" checks its choice on out-of-fold candidates (two halves of the training
+    # sequences); measured here, it finds no gain and falls back to the per-frame forest
+    # (alpha_ = 1): RFRT == RFR (1.761). Which ensemble is better is benchmarks/ensembles.py's
+    # question (docs/results.rst, "Ensemble"): on this quarter of the test set the margin
+    # (1.761 against the paper forest's 1.764) is too small for a test.
     c = data.correction
-    paper = OffsetForestRegressor(20, random_state=0, **PAPER_FOREST).fit(c.X_train, c.y_train)
     default = OffsetForestRegressor(20, random_state=0).fit(c.X_train, c.y_train)
     smoothed = TemporalSmoother(OffsetForestRegressor(20, random_state=0)).fit(c.X_train, c.y_train, groups=c.groups_train)
-    e_paper = mean_sum_joint_error(c.y_test, paper.predict(c.X_test))
     e_default = mean_sum_joint_error(c.y_test, default.predict(c.X_test))
-    assert e_default < e_paper
     e_smoothed = mean_sum_joint_error(c.y_test, smoothed.predict(c.X_test, groups=c.groups_test))
     assert e_smoothed <= e_default + 1e-6
 

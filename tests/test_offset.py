@@ -159,10 +159,12 @@ def test_extra_trees_ensemble_fills_the_same_leaf_table():
     np.testing.assert_allclose(values.mean(axis=1), et.predict(X[:7]), rtol=1e-6, atol=1e-6)
     rf = OffsetForestRegressor(n_estimators=8, ensemble="random-forest", random_state=0).fit(X, Y)
     assert isinstance(rf.forest_, RandomForestRegressor) and rf.forest_.bootstrap is True
-    # the default is extra-trees on the whole training set (docs/results.rst, "Ensemble")
+    # the default is extra-trees on bootstrap samples (docs/results.rst, "Ensemble")
     default = OffsetForestRegressor(n_estimators=8, random_state=0).fit(X, Y)
-    assert isinstance(default.forest_, ExtraTreesRegressor) and default.forest_.bootstrap is False
-    np.testing.assert_array_equal(default.predict(X[:7]), et.predict(X[:7]))
+    assert isinstance(default.forest_, ExtraTreesRegressor) and default.forest_.bootstrap is True
+    bagged = OffsetForestRegressor(n_estimators=8, ensemble="extra-trees", bootstrap=True, random_state=0).fit(X, Y)
+    np.testing.assert_array_equal(default.predict(X[:7]), bagged.predict(X[:7]))
+    assert not np.array_equal(default.predict(X[:7]), et.predict(X[:7]))
     assert isinstance(baselines.rfr_tagger(4)[-1], ExtraTreesRegressor)
     assert isinstance(baselines.rfr_regressor(4).fit(X, Y).forest_, RandomForestRegressor)
     assert not np.allclose(et.predict(X[:7]), rf.predict(X[:7]))
