@@ -90,7 +90,7 @@ def skeleton_table(data, cfg, log, tune, models=None, preds=None):
     c = data.correction
     Xtr, ytr, gtr, Xte, yte, gte = c.X_train, c.y_train, c.groups_train, c.X_test, c.y_test, c.groups_test
     T, leaf, rs, nj = cfg["n_estimators"], cfg["min_samples_leaf"], cfg["random_state"], cfg["n_jobs"]
-    forest = lambda: OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj)
+    forest = lambda: OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj, **cfg["forest"])
     models = dict(models or {})
     preds = dict(preds or {})
     if "RFR" not in models:
@@ -128,7 +128,7 @@ def tag_table(data, cfg, log, tune, preds=None):
     t = data.tagging
     Xtr, ytr, gtr, Xte, yte, gte = t.X_train, t.tags_train, t.groups_train, t.X_test, t.tags_test, t.groups_test
     rs = cfg["random_state"]
-    make = lambda: baselines.rfr_tagger(cfg["n_estimators"], cfg["min_samples_leaf"], random_state=rs)
+    make = lambda: baselines.rfr_tagger(cfg["n_estimators"], cfg["min_samples_leaf"], random_state=rs, **cfg["forest"])
     preds = dict(preds or {})
     rfr = make().fit(Xtr, ytr)
     rows, chosen = {}, {}

@@ -17,8 +17,8 @@ sessions with exact ground truth, of an ``OffsetForestRegressor`` trained
 on the paired data vs on the exact pairs (same rows, same 12 joints). Then
 the cost of ground truth with gaps: the legs' ground truth removed from half
 of the training sessions, msJE on the legs against the full training set.
-Everything is run for the chosen tracker profile and for the same profile
-with ``depth_bias={}``.
+Everything is run for the chosen tracker profile and, when it has a depth
+bias, for the same profile with ``depth_bias={}``.
 
 Then the real pairs in ``../shared/data/keraal`` (Kinect v2 + 17 optical
 surface targets, no timestamps, optical rate about twice the Kinect's): rate
@@ -279,7 +279,9 @@ def main(argv=None):
     args = parser.parse_args(argv)
     trials, trees = (8, 10) if args.quick else (args.trials, args.trees)
     profile = check_tracker(args.tracker)
-    profiles = [profile, dataclasses.replace(profile, name=profile.name + "-no-depth-bias", depth_bias={})]
+    profiles = [profile]
+    if profile.depth_bias:  # and the same without it, when it has one
+        profiles.append(dataclasses.replace(profile, name=profile.name + "-no-depth-bias", depth_bias={}))
     results = {"command": "python benchmarks/paired.py " + " ".join(argv if argv is not None else sys.argv[1:]),
                "generated": []}  # fmt: skip
     for p in profiles:

@@ -143,6 +143,8 @@ def _config(quick, random_state, n_jobs):
         "n_estimators": 50,
         "min_samples_leaf": 5,
         "n_layers": 2,
+        # every "RFR" of the report, the lag table's too, is the paper's forest
+        "forest": PAPER_FOREST,
         "gpr_max_train": 300 if quick else 1000,
         "svr_max_train": 800 if quick else 3720,
         "trees_sweep": [1, 10, 50] if quick else [1, 5, 10, 20, 30, 50],
