@@ -130,15 +130,16 @@ def lr_tagger(alpha=1e-3, skeleton="kinect20"):
 
 def rfr_tagger(
     n_estimators=50, min_samples_leaf=5, random_state=None, skeleton="kinect20", n_jobs=None,
-    ensemble="extra-trees", bootstrap=True,
+    ensemble="random-forest", bootstrap=True,
 ):
     """Random forest of tags on H(ST) (Eq. 16); its trees are the smoother's candidates.
 
-    Extra-trees by default, as :class:`~skpose.OffsetForestRegressor`;
-    ``ensemble="random-forest"`` grows the paper's random forest (lower tag
-    RMS with extra-trees on the generated tagging splits, see
-    ``docs/results.rst``), on bootstrap samples as the paper's forest;
-    ``bootstrap=None`` keeps that forest's own default.
+    The paper's random forest by default. ``ensemble="extra-trees"`` has the
+    lower tag RMS on the generated tagging splits, but on the real golf
+    swings of MSR Action3D its tags follow the swing less well (median
+    Spearman correlation with time 0.79 against 0.86, ``benchmarks/real_golf.py``;
+    ``docs/results.rst``, "Ensemble"), and the tags of real recordings are
+    what the tagger is for. ``bootstrap=None`` keeps the forest's own default.
     """
     if ensemble not in ("random-forest", "extra-trees"):
         raise ValueError(f"ensemble must be 'random-forest' or 'extra-trees', got {ensemble!r}.")

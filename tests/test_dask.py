@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import re
 
 import joblib
 import numpy as np
@@ -67,13 +68,18 @@ class Record:
         self.scattered, self.inline_bytes, self.stream = [], 0, None
 
     def calls(self, function):
-        """Calls of ``function`` per worker; joblib names a task batch_of_<function>_<k>_calls-<uuid>."""
-        prefix, per_worker = f"batch_of_{function}_", {}
+        """Calls of ``function`` per worker.
+
+        joblib names a task batch_of_<function>_<k>_calls-<uuid>, and mixed_batch_of_... when
+        its auto-batching put several function objects in one task: scikit-learn wraps each
+        call of GridSearchCV's fit in its own object, and batches of 2 fits were seen about
+        one run in four (the test failed then, counting half the fits).
+        """
+        pattern, per_worker = re.compile(rf"(?:mixed_)?batch_of_{function}_(\d+)_calls-"), {}
         for task in self.stream.data:
-            key = str(task["key"])
-            if key.startswith(prefix):
-                k = int(key[len(prefix):].split("_calls")[0])
-                per_worker[task["worker"]] = per_worker.get(task["worker"], 0) + k
+            match = pattern.match(str(task["key"]))
+            if match:
+                per_worker[task["worker"]] = per_worker.get(task["worker"], 0) + int(match.group(1))
         return per_worker
 
     def times_scattered(self, match):

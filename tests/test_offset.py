@@ -165,7 +165,9 @@ def test_extra_trees_ensemble_fills_the_same_leaf_table():
     bagged = OffsetForestRegressor(n_estimators=8, ensemble="extra-trees", bootstrap=True, random_state=0).fit(X, Y)
     np.testing.assert_array_equal(default.predict(X[:7]), bagged.predict(X[:7]))
     assert not np.array_equal(default.predict(X[:7]), et.predict(X[:7]))
-    assert isinstance(baselines.rfr_tagger(4)[-1], ExtraTreesRegressor)
+    # the tagger keeps the paper's forest: its tags follow the real golf swings better
+    assert isinstance(baselines.rfr_tagger(4)[-1], RandomForestRegressor)
+    assert isinstance(baselines.rfr_tagger(4, ensemble="extra-trees")[-1], ExtraTreesRegressor)
     assert isinstance(baselines.rfr_regressor(4).fit(X, Y).forest_, RandomForestRegressor)
     assert not np.allclose(et.predict(X[:7]), rf.predict(X[:7]))
     # a held-out gain, not just a different forest
