@@ -8,6 +8,7 @@ from sklearn.utils._param_validation import HasMethods
 
 from ._docs import fill_doc
 from ._forest import default_estimator
+from ._offset import known_mean
 from ._params import SKELETON
 from ._scale import scale_from_positions, world_unit
 from ._skeleton import get_skeleton
@@ -118,10 +119,7 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         self.skeleton_ = sk
         self.estimator_ = clone(default_estimator(self.estimator)).fit(X, y, **fit_params)
         residual = (y - np.asarray(self.estimator_.predict(X), dtype=np.float64)) / self._scale(X)[:, None]
-        # ground truth with gaps: a coordinate never known gets no offset
-        known = np.isfinite(residual)
-        self.offset_ = np.divide(np.where(known, residual, 0.0).sum(axis=0), known.sum(axis=0),
-                                 out=np.zeros(residual.shape[1]), where=known.any(axis=0))
+        self.offset_ = known_mean(residual)  # ground truth with gaps: a coordinate never known gets 0
         return self
 
     def predict(self, X, **predict_params):

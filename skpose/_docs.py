@@ -19,6 +19,10 @@ skeleton : str or Skeleton, default="kinect20"
     or a :class:`~skpose.Skeleton`. A row holds ``3 J`` joint positions,
     optionally followed by ``J`` confidences; ``(n, J, 3)`` and ``(n, J, 4)``
     arrays work too (see :doc:`/data-format`).""",
+    "motion_pair": """\
+y_true, y_pred : array-like of shape (n_frames,), (n_frames, 3 J) or (n_frames, J, 3)
+    Tags or skeletons. NaN in ``y_true`` marks a joint without ground
+    truth, which is skipped.""",
 }
 
 _PLACEHOLDER = re.compile(r"^(?P<indent>[ \t]*)%\((?P<name>\w+)\)s[ \t]*$", re.MULTILINE)

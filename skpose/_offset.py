@@ -48,10 +48,14 @@ def fill_unknown_targets(D):
     known = np.isfinite(D)
     if known.all():
         return D, None
+    return np.where(known, D, known_mean(D)), known
+
+
+def known_mean(D):
+    """Each column's mean over its finite entries; 0 for a column with none."""
+    known = np.isfinite(D)
     counts = known.sum(axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        means = np.where(counts > 0, np.where(known, D, 0.0).sum(axis=0) / np.maximum(counts, 1), 0.0)
-    return np.where(known, D, means), known
+    return np.where(known, D, 0.0).sum(axis=0) / np.maximum(counts, 1)
 
 
 class _SkeletonInput:

@@ -344,9 +344,7 @@ def acceleration_error(y_true, y_pred, *, groups=None, skeleton="kinect20"):
 
     Parameters
     ----------
-    y_true, y_pred : array-like of shape (n_frames,), (n_frames, 3 J) or (n_frames, J, 3)
-        Tags or skeletons. NaN in ``y_true`` marks a joint without ground
-        truth, which is skipped.
+    %(motion_pair)s
     groups : array-like of shape (n_frames,), default=None
         Sequence id of each row (rows of a sequence in time order); ``None``
         means one sequence. Sequences of fewer than 3 frames are skipped.
@@ -421,9 +419,7 @@ def lag_frames(y_true, y_pred, *, groups=None, skeleton="kinect20", max_lag=10):
 
     Parameters
     ----------
-    y_true, y_pred : array-like of shape (n_frames,), (n_frames, 3 J) or (n_frames, J, 3)
-        Tags or skeletons. NaN in ``y_true`` marks a joint without ground
-        truth, which is skipped.
+    %(motion_pair)s
     groups : array-like of shape (n_frames,), default=None
         Sequence id of each row; ``None`` means one sequence.
     %(skeleton)s
