@@ -33,6 +33,7 @@ from sklearn.base import BaseEstimator, RegressorMixin
 from sklearn.frozen import FrozenEstimator
 from sklearn.model_selection import GroupKFold
 
+from skpose._bones import bone_lengths
 from skpose import KINECT20, CascadeRegressor, OffsetForestRegressor, PersonCalibration, TemporalSmoother
 from skpose.datasets import TRACKERS, make_swings
 
@@ -159,30 +160,57 @@ def _fit_predict(model, Xtr, ytr, gtr, Xte, gte, fit_groups):
     return model.predict(Xte)
 
 
-def calibration(data, folds, makers, seconds=(1.0, 3.0, 10.0), frame_rate=15.0):
-    """Per-subject calibration: a new person's first seconds of paired frames give a per-joint offset.
+#: Calibration variants: name -> (``bone_lengths`` of PersonCalibration, paired (fit gets y), seconds).
+CALIBRATIONS = {
+    "offset (paired)": ("free", True, (1.0, 3.0, 10.0)),
+    "bone lengths (tracked frames alone)": ("corrected", False, (3.0, 10.0)),
+    "bone lengths, the tracker's own (tracked frames alone)": ("tracked", False, (10.0,)),
+    "offset + bone lengths of the output (paired)": ("corrected", True, (10.0,)),
+    "offset + bone lengths of the ground truth (paired)": ("ground-truth", True, (10.0,)),
+}
+
+
+def bone_length_error(y, pred):
+    """Mean absolute difference between predicted and true bone lengths, metres (every bone, every frame)."""
+    return float(np.abs(bone_lengths(np.asarray(pred)[:, :60].reshape(-1, 20, 3), KINECT20)
+                        - bone_lengths(y.reshape(-1, 20, 3), KINECT20)).mean())
+
+
+def calibration(data, folds, makers, variants=None, frame_rate=15.0):
+    """Per-subject calibration on a new person's first seconds: a per-joint offset and/or bone lengths.
 
     For every held-out subject, :class:`~skpose.PersonCalibration` on the
-    frozen model learns its mean residual over the first ``s`` seconds of the
-    subject's first take; the subject's *other* takes are scored, with and
-    without the offset.
+    frozen model learns from the first ``s`` seconds of the subject's first
+    take (paired frames: the mean residual, and the bone lengths if asked;
+    tracked frames alone: the bone lengths); the subject's *other* takes are
+    scored, with and without. Returns ``{model: {variant: {s: (limb error cm,
+    bone-length error cm)}}}``, variant ``"none"`` (0 s) being the frozen model itself.
     """
+    variants = CALIBRATIONS if variants is None else variants
+    keys = [("none", 0.0)] + [(v, s) for v, (_, _, secs) in variants.items() for s in secs]
     out = {}
     for name, make in makers.items():
-        rows = {s: [] for s in (0.0,) + tuple(seconds)}
+        rows = {k: [] for k in keys}
         for tr, te in folds:
             model = make().fit(data.X[tr], data.y[tr])
             for subject in np.unique(data.subject[te]):
                 mine = te[data.subject[te] == subject]
                 takes = list(dict.fromkeys(data.groups[mine].tolist()))
                 first, rest = mine[data.groups[mine] == takes[0]], mine[data.groups[mine] != takes[0]]
-                pred = model.predict(data.X[rest])
-                for s in rows:
-                    n = int(round(s * frame_rate))
-                    cal = pred if n == 0 else PersonCalibration(FrozenEstimator(model)).fit(
-                        data.X[first][:n], data.y[first][:n]).predict(data.X[rest])
-                    rows[s].append((len(rest), limb_error(data.y[rest], cal)))
-        out[name] = {s: 100 * float(np.average([e for _, e in v], weights=[k for k, _ in v])) for s, v in rows.items()}
+                for variant, s in keys:
+                    if variant == "none":
+                        pred = model.predict(data.X[rest])
+                    else:
+                        lengths, paired, _ = variants[variant]
+                        cal = first[: int(round(s * frame_rate))]
+                        pred = PersonCalibration(FrozenEstimator(model), bone_lengths=lengths).fit(
+                            data.X[cal], data.y[cal] if paired else None).predict(data.X[rest])
+                    rows[variant, s].append((len(rest), limb_error(data.y[rest], pred),
+                                             bone_length_error(data.y[rest], pred)))
+        out[name] = {}
+        for (variant, s), v in rows.items():
+            out[name].setdefault(variant, {})[s] = tuple(
+                100 * float(np.average([r[i] for r in v], weights=[r[0] for r in v])) for i in (1, 2))
     return out
 
 
@@ -260,13 +288,17 @@ def markdown(result):
         for name, runs in result["smoothers"].items():
             lines.append(f"- {name}: " + "; ".join(f"{h}, {p}" for h, p in runs))
     if result.get("calibration_cm"):
-        lines += ["", "Per-subject calibration: the mean residual over a held-out subject's first seconds of "
-                  "paired frames (first take), added to the model's output on their other takes (cm):", "",
-                  "| model | " + " | ".join("none" if s == 0 else f"{s:g} s" for s in
-                                           next(iter(result["calibration_cm"].values()))) + " |",
-                  "|---|" + "---|" * len(next(iter(result["calibration_cm"].values())))]
+        lines += ["", "Per-subject calibration on a held-out subject's first seconds (first take): paired frames "
+                  "give a per-joint offset (and bone lengths if asked), tracked frames alone bone lengths; "
+                  "scored on the subject's other takes (cm a limb joint; bone-length error: mean |predicted - "
+                  "true| length over every bone and frame, cm):", "",
+                  "| model | calibration | seconds | error per joint | vs none | bone-length error |",
+                  "|---|---|---|---|---|---|"]
         for name, row in result["calibration_cm"].items():
-            lines.append(f"| {name} | " + " | ".join(f"{v:.3f}" for v in row.values()) + " |")
+            none = row["none"][0.0][0]
+            for variant, by_seconds in row.items():
+                for s, (err, bone) in by_seconds.items():
+                    lines.append(f"| {name} | {variant} | {s:g} | {err:.3f} | {err / none - 1:+.1%} | {bone:.3f} |")
     return "\n".join(lines) + "\n"
 
 
