@@ -165,7 +165,7 @@ CALIBRATIONS = {
     "offset (paired)": ("free", True, (1.0, 3.0, 10.0)),
     "bone lengths (tracked frames alone)": ("corrected", False, (3.0, 10.0)),
     "bone lengths, the tracker's own (tracked frames alone)": ("tracked", False, (10.0,)),
-    "offset + bone lengths of the output (paired)": ("corrected", True, (10.0,)),
+    "offset + bone lengths of the output (paired)": ("corrected", True, (3.0, 10.0)),
     "offset + bone lengths of the ground truth (paired)": ("ground-truth", True, (10.0,)),
 }
 
