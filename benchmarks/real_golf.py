@@ -20,6 +20,11 @@ frames the tracker lost dropped):
   first and last 10 % of the frames).
 
 Prints one row per real swing and the summary against the targets of issue 14.
+With ``--calibrate`` it also corrects every swing as a user who calibrates
+each person would: ``PersonCalibration(FrozenEstimator(corrector))`` fitted
+on the person's first take (e01, tracked frames alone: their bone lengths)
+corrects all three of their takes (e01 in-sample, e02 and e03 new), and the
+rows gain the calibrated CV ratio and displacement.
 With ``--held-bones`` it first measures what ``bone_lengths="sequence"`` costs
 on held-out generated data (msJE with and without, both tracker profiles,
 ``load_paper_splits(scale=0.5)``), the measurement behind its default.
@@ -36,7 +41,7 @@ import numpy as np
 from scipy.stats import spearmanr
 from sklearn.frozen import FrozenEstimator
 
-from skpose import OffsetForestRegressor, TemporalSmoother, baselines
+from skpose import OffsetForestRegressor, PersonCalibration, TemporalSmoother, baselines
 from skpose.datasets import TRACKERS, load_paper_splits, make_swings, read_msr_action3d
 from skpose.metrics import bone_length_cv, mean_sum_joint_error, tag_rms_error
 
@@ -64,6 +69,11 @@ def start_end(tags, share=0.1):
     """Median tag of the first and the last ``share`` of the frames."""
     k = max(1, int(round(share * len(tags))))
     return float(np.median(tags[:k])), float(np.median(tags[-k:]))
+
+
+def displacement(corrected, X):
+    """Mean distance a joint moved from the tracker's position, metres."""
+    return float(np.linalg.norm((corrected - X[:, :60]).reshape(-1, 20, 3), axis=-1).mean())
 
 
 def choose_tagger(train, valid, trees, seed):
@@ -101,6 +111,8 @@ def main():
     parser.add_argument("--trees", type=int, default=30)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--held-bones", action="store_true", help="first measure bone_lengths on generated data")
+    parser.add_argument("--calibrate", action="store_true",
+                        help="also correct with each person's bone lengths, calibrated on their take e01")
     args = parser.parse_args()
     start = time.perf_counter()
     if args.held_bones:
@@ -124,21 +136,35 @@ def main():
     print(f"chosen: bandwidth {h}, alpha {a}, leaf {leaf}; corrector bandwidth {corrector.bandwidth_:.3g} "
           f"({time.perf_counter() - start:.0f} s)\n")
 
-    print("swing        frames  CV in  CV out  ratio  displacement (m)  Spearman  start   end")
-    rows = []
+    # one calibration per person, from their first take's tracked frames alone (no ground truth)
+    people = {name[:7]: PersonCalibration(FrozenEstimator(corrector)).fit(X)
+              for name, X in swings if name.endswith("e01")} if args.calibrate else {}
+    print("swing        frames  CV in  CV out  ratio  displacement (m)  Spearman  start   end"
+          + ("  | calibrated on e01: ratio  displacement (m)" if people else ""))
+    rows, calibrated = [], []
     for name, X in swings:
         ct = corrector.predict(X)
-        cv_in, cv_out = bone_length_cv(X), bone_length_cv(ct)
-        disp = float(np.linalg.norm((ct - X[:, :60]).reshape(-1, 20, 3), axis=-1).mean())
+        cv_in = bone_length_cv(X)
         tags = tagger.predict(X)
         rho = float(spearmanr(np.arange(len(tags)), tags)[0])
         first, last = start_end(tags)
-        rows.append((cv_out / cv_in, disp, rho, first, last))
-        print(f"{name}  {len(X):6d}  {cv_in:.3f}  {cv_out:.3f}  {cv_out / cv_in:5.2f}  {disp:16.4f}  "
-              f"{rho:8.2f}  {first:5.2f}  {last:4.2f}")
+        rows.append((bone_length_cv(ct) / cv_in, displacement(ct, X), rho, first, last))
+        line = (f"{name}  {len(X):6d}  {cv_in:.3f}  {bone_length_cv(ct):.3f}  {rows[-1][0]:5.2f}  {rows[-1][1]:16.4f}  "
+                f"{rho:8.2f}  {first:5.2f}  {last:4.2f}")
+        if people:
+            cal = people[name[:7]].predict(X)
+            calibrated.append((bone_length_cv(cal) / cv_in, displacement(cal, X), name.endswith("e01")))
+            line += f"  |                    {calibrated[-1][0]:5.2f}  {calibrated[-1][1]:16.4f}"
+        print(line)
     r = np.array(rows)
     print(f"\ncorrector: worst CV ratio {r[:, 0].max():.2f} (target <= 2), swings within: {np.sum(r[:, 0] <= 2)}/15; "
           f"worst mean displacement {r[:, 1].max():.4f} m (target <= 0.10)")
+    if people:
+        c = np.array(calibrated)
+        new_takes = c[c[:, 2] == 0]
+        print(f"calibrated on e01: worst CV ratio {c[:, 0].max():.2f}, swings within 2x: {np.sum(c[:, 0] <= 2)}/15; "
+              f"worst mean displacement {c[:, 1].max():.4f} m, on the other takes (e02, e03) "
+              f"{new_takes[:, 1].max():.4f} m; within both targets: {np.sum((c[:, 0] <= 2) & (c[:, 1] <= 0.10))}/15")
     print(f"tagger: median Spearman {np.median(r[:, 2]):.2f} (target >= 0.8), median start {np.median(r[:, 3]):.2f} "
           f"(<= 0.2), median end {np.median(r[:, 4]):.2f} (>= 0.8)")
     print(f"total {time.perf_counter() - start:.0f} s")
