@@ -160,13 +160,17 @@ def _fit_predict(model, Xtr, ytr, gtr, Xte, gte, fit_groups):
     return model.predict(Xte)
 
 
-#: Calibration variants: name -> (``bone_lengths`` of PersonCalibration, paired (fit gets y), seconds).
+#: Calibration variants: name -> (PersonCalibration parameters, paired (fit gets y), seconds).
 CALIBRATIONS = {
-    "offset (paired)": ("free", True, (1.0, 3.0, 10.0)),
-    "bone lengths (tracked frames alone)": ("corrected", False, (3.0, 10.0)),
-    "bone lengths, the tracker's own (tracked frames alone)": ("tracked", False, (10.0,)),
-    "offset + bone lengths of the output (paired)": ("corrected", True, (3.0, 10.0)),
-    "offset + bone lengths of the ground truth (paired)": ("ground-truth", True, (10.0,)),
+    "offset (paired)": ({}, True, (1.0, 3.0, 10.0)),
+    "bone lengths (tracked frames alone)": ({"bone_lengths": "corrected"}, False, (1.0, 3.0, 10.0)),
+    "bone lengths (tracked frames alone), tree projection": (
+        {"bone_lengths": "corrected", "projection": "tree"}, False, (10.0,)),
+    "bone lengths, the tracker's own (tracked frames alone)": ({"bone_lengths": "tracked"}, False, (10.0,)),
+    "offset + bone lengths of the output (paired)": ({"bone_lengths": "corrected"}, True, (1.0, 3.0, 10.0)),
+    "offset + bone lengths of the output (paired), tree projection": (
+        {"bone_lengths": "corrected", "projection": "tree"}, True, (10.0,)),
+    "offset + bone lengths of the ground truth (paired)": ({"bone_lengths": "ground-truth"}, True, (10.0,)),
 }
 
 
@@ -201,9 +205,9 @@ def calibration(data, folds, makers, variants=None, frame_rate=15.0):
                     if variant == "none":
                         pred = model.predict(data.X[rest])
                     else:
-                        lengths, paired, _ = variants[variant]
+                        params, paired, _ = variants[variant]
                         cal = first[: int(round(s * frame_rate))]
-                        pred = PersonCalibration(FrozenEstimator(model), bone_lengths=lengths).fit(
+                        pred = PersonCalibration(FrozenEstimator(model), **params).fit(
                             data.X[cal], data.y[cal] if paired else None).predict(data.X[rest])
                     rows[variant, s].append((len(rest), limb_error(data.y[rest], pred),
                                              bone_length_error(data.y[rest], pred)))

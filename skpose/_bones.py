@@ -4,7 +4,9 @@ Corrected (or tracked) skeletons are estimated joint by joint, so their bones
 stretch and shrink from frame to frame, which no body does. :func:`project_to_lengths`
 puts every bone of a frame at a given length: it walks the kinematic tree from
 the root and places each joint at that length from its parent's new position,
-toward the joint's own estimate. :class:`RunningLengths`
+toward the joint's own estimate (``method="tree"``), or first shares each
+bone's length change between its two ends (``method="balanced"``), so that
+a change near the root does not carry every joint below it along. :class:`RunningLengths`
 estimates a person's lengths causally, as the running mean of the lengths
 seen so far in the sequence, so a live stream can use it.
 
@@ -46,13 +48,21 @@ def bone_lengths(positions, skeleton):
     return np.sqrt(row_sum(vec * vec))
 
 
-def project_to_lengths(positions, lengths, skeleton):
-    """Each frame with its bones set to ``lengths``, walking the tree from the root.
+def project_to_lengths(positions, lengths, skeleton, method="tree", n_iter=20):
+    """Each frame with its bones set to ``lengths``.
 
-    Each joint is placed at its parent's new position plus the target length
-    along the direction from there to the joint's own estimate, so a joint
-    moves only as much as its bone's length change and its parent's move
-    require.
+    ``method="tree"`` walks the tree from the root: each joint is placed at
+    its parent's new position plus the target length along the direction from
+    there to the joint's own estimate, so a joint moves only as much as its
+    bone's length change and its parent's move require; the root stays, and
+    every change is carried down to the joints below it.
+    ``method="balanced"`` first runs ``n_iter`` sweeps over the bones that
+    move both ends of each bone by half its length error, along the bone
+    (position-based dynamics: the frame keeps its place, no end is favoured),
+    then the tree walk makes the lengths exact (it then moves joints only by
+    what the sweeps left). On corrected skeletons whose errors are spread over
+    all joints, balanced moves them less far from where they should be
+    (``docs/results.rst``, "Per-subject calibration").
 
     Parameters
     ----------
@@ -60,12 +70,14 @@ def project_to_lengths(positions, lengths, skeleton):
     lengths : ndarray of shape (n, J - 1) or (J - 1,)
         Target length of bone ``k`` (joint ``skeleton.bones[k]`` to its parent).
     skeleton : str or Skeleton
+    method : {"tree", "balanced"}, default="tree"
+    n_iter : int, default=20
+        Sweeps of ``"balanced"``.
 
     Returns
     -------
     projected : ndarray of shape (n, J, 3)
-        The root stays where it is; a joint on its parent's new position
-        takes the template's direction.
+        A joint on its parent's new position takes the template's direction.
 
     Examples
     --------
@@ -77,10 +89,17 @@ def project_to_lengths(positions, lengths, skeleton):
     >>> fixed = project_to_lengths(noisy, KINECT20.template_bone_lengths, KINECT20)
     >>> bool(np.allclose(bone_lengths(fixed, KINECT20), KINECT20.template_bone_lengths))
     True
+    >>> balanced = project_to_lengths(noisy, KINECT20.template_bone_lengths, KINECT20, method="balanced")
+    >>> bool(np.allclose(bone_lengths(balanced, KINECT20), KINECT20.template_bone_lengths))
+    True
     """
     sk = get_skeleton(skeleton)
     pos = np.asarray(positions, dtype=np.float64)
     target = np.broadcast_to(np.asarray(lengths, dtype=np.float64), (pos.shape[0], sk.n_bones))
+    if method == "balanced":
+        pos = _share_length_errors(pos, target, sk, n_iter)
+    elif method != "tree":
+        raise ValueError(f"method must be 'tree' or 'balanced', got {method!r}.")
     template = sk.template[sk.bones] - sk.template[sk.parent_index[sk.bones]]
     template = template / np.maximum(sk.template_bone_lengths, _TINY)[:, None]
     out = np.empty_like(pos)
@@ -95,6 +114,22 @@ def project_to_lengths(positions, lengths, skeleton):
         unit = np.where(safe[:, None], vec / np.where(safe, norm, 1.0)[:, None], template[k])
         out[:, j] = out[:, parents[j]] + target[:, k, None] * unit
     return out
+
+
+def _share_length_errors(pos, target, sk, n_iter):
+    """``n_iter`` sweeps moving both ends of every bone by half its length error (a copy of ``pos``)."""
+    x = np.array(pos, dtype=np.float64)
+    parents = sk.parent_index
+    for _ in range(int(n_iter)):
+        for k, j in enumerate(sk.bones):
+            vec = x[:, j] - x[:, parents[j]]
+            norm = np.sqrt(row_sum(vec * vec))
+            # a bone with no direction is left to the tree walk (the template's direction)
+            half = np.where(norm > _TINY, 0.5 * (norm - target[:, k]) / np.where(norm > _TINY, norm, 1.0), 0.0)
+            step = half[:, None] * vec
+            x[:, j] -= step
+            x[:, parents[j]] += step
+    return x
 
 
 class RunningLengths:

@@ -74,7 +74,8 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
       frames where the tracker tracked both of its ends, and ``predict``
       puts every corrected frame's bones at those lengths
       (:func:`~skpose._bones.project_to_lengths`: a body whose bones do not
-      stretch from frame to frame). ``bone_lengths`` says whose lengths.
+      stretch from frame to frame). ``bone_lengths`` says whose lengths;
+      with paired frames the offset and the lengths combine (offset first).
 
     Wrap an already fitted corrector in :class:`~sklearn.frozen.FrozenEstimator`
     so that ``fit`` only calibrates: ``PersonCalibration(FrozenEstimator(model))
@@ -161,12 +162,14 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
     _parameter_constraints = {
         "estimator": [HasMethods(["fit", "predict"]), None],
         "bone_lengths": [StrOptions({"auto", *_SOURCES})],
+        "projection": [StrOptions({"balanced", "tree"})],
         "skeleton": SKELETON,
     }
 
-    def __init__(self, estimator=None, *, bone_lengths="auto", skeleton="kinect20"):
+    def __init__(self, estimator=None, *, bone_lengths="auto", projection="balanced", skeleton="kinect20"):
         self.estimator = estimator
         self.bone_lengths = bone_lengths
+        self.projection = projection
         self.skeleton = skeleton
 
     def _scale(self, X):
@@ -265,4 +268,4 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         positions = pred.reshape(len(pred), sk.n_joints, 3)
         # a bone the calibration never saw tracked keeps the corrector's length
         target = np.where(np.isnan(self.bone_lengths_), bone_lengths(positions, sk), self.bone_lengths_)
-        return project_to_lengths(positions, target, sk).reshape(pred.shape)
+        return project_to_lengths(positions, target, sk, method=self.projection).reshape(pred.shape)

@@ -144,7 +144,8 @@ def test_composes_with_a_frozen_temporal_smoother_and_its_groups():
     pred = cal.predict(rest, groups=groups)
     np.testing.assert_allclose(_lengths(pred), np.broadcast_to(cal.bone_lengths_, (len(rest), 19)))
     # the groups reach the smoother: each take smoothed on its own, as without calibration
-    plain = project_to_lengths(smoother.predict(rest, groups=groups).reshape(-1, 20, 3), cal.bone_lengths_, KINECT20)
+    plain = project_to_lengths(smoother.predict(rest, groups=groups).reshape(-1, 20, 3), cal.bone_lengths_, KINECT20,
+                               method="balanced")
     np.testing.assert_allclose(pred, plain.reshape(pred.shape))
     assert not np.allclose(pred, cal.predict(rest))
 
