@@ -113,3 +113,26 @@ def test_bone_lengths_option_is_validated():
         TemporalSmoother(tagger, bandwidth=0.1, bounds=(0, 1), bone_lengths="sequence").fit(X, TAGS, groups=G)
     with pytest.raises(ValueError, match="bone_lengths"):
         TemporalSmoother(bone_lengths="rigid").fit(X, Y, groups=G)
+
+
+def test_balanced_projection_sets_the_lengths_and_moves_the_joints_less():
+    # a skeleton whose joints are all off a little, as a corrector's output: the true
+    # lengths are the template's; balanced lands nearer the true joints than the tree walk
+    rng = np.random.default_rng(3)
+    truth = np.broadcast_to(KINECT20.template, (50, 20, 3))
+    noisy = truth + 0.03 * rng.standard_normal((50, 20, 3))
+    lengths = KINECT20.template_bone_lengths
+    tree = project_to_lengths(noisy, lengths, KINECT20)
+    balanced = project_to_lengths(noisy, lengths, KINECT20, method="balanced")
+    np.testing.assert_allclose(bone_lengths(balanced, KINECT20), np.broadcast_to(lengths, (50, 19)), rtol=1e-12)
+
+    def error(p):
+        return np.linalg.norm(p - truth, axis=-1).mean()
+
+    assert error(balanced) < 0.9 * error(tree)
+    # already at their lengths: nothing moves; a frame alone gets the batch's bits
+    same = project_to_lengths(balanced, lengths, KINECT20, method="balanced")
+    np.testing.assert_allclose(same, balanced, atol=1e-12)
+    np.testing.assert_array_equal(project_to_lengths(noisy[7:8], lengths, KINECT20, method="balanced")[0], balanced[7])
+    with pytest.raises(ValueError, match="method must be 'tree' or 'balanced'"):
+        project_to_lengths(noisy, lengths, KINECT20, method="fabrik")
