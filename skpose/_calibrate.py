@@ -77,6 +77,13 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
       stretch from frame to frame). ``bone_lengths`` says whose lengths;
       with paired frames the offset and the lengths combine (offset first).
 
+    On held-out subjects of generated pairs with a real tracker's error
+    (``docs/results.rst``, "Per-subject calibration"), ten seconds of a
+    person's frames lower the default forest's limb-joint error by 2.8 %
+    from tracked frames alone, by 9.7 % from paired frames (the offset), and
+    by 15.5 % from paired frames with ``bone_lengths="corrected"`` (offset
+    and lengths). Calibrate on frames facing the sensor.
+
     Wrap an already fitted corrector in :class:`~sklearn.frozen.FrozenEstimator`
     so that ``fit`` only calibrates: ``PersonCalibration(FrozenEstimator(model))
     .fit(X_person, y_person)``, or ``.fit(X_person)`` without ground truth.
