@@ -24,7 +24,10 @@ With ``--calibrate`` it also corrects every swing as a user who calibrates
 each person would: ``PersonCalibration(FrozenEstimator(corrector))`` fitted
 on the person's first take (e01, tracked frames alone: their bone lengths)
 corrects all three of their takes (e01 in-sample, e02 and e03 new), and the
-rows gain the calibrated CV ratio and displacement.
+rows gain the calibrated CV ratio and displacement. With ``--keepers`` it
+compares causal length estimates in the corrector's place of the running
+mean (the running median, the running mean seeded with the training ground
+truth's median lengths, the running mean with the balanced projection).
 With ``--held-bones`` it first measures what ``bone_lengths="sequence"`` costs
 on held-out generated data (msJE with and without, both tracker profiles,
 ``load_paper_splits(scale=0.5)``), the measurement behind its default.
@@ -41,7 +44,8 @@ import numpy as np
 from scipy.stats import spearmanr
 from sklearn.frozen import FrozenEstimator
 
-from skpose import OffsetForestRegressor, PersonCalibration, TemporalSmoother, baselines
+from skpose import KINECT20, OffsetForestRegressor, PersonCalibration, TemporalSmoother, baselines
+from skpose._bones import RunningLengths, bone_lengths, project_to_lengths
 from skpose.datasets import TRACKERS, load_paper_splits, make_swings, read_msr_action3d
 from skpose.metrics import bone_length_cv, mean_sum_joint_error, tag_rms_error
 
@@ -74,6 +78,57 @@ def start_end(tags, share=0.1):
 def displacement(corrected, X):
     """Mean distance a joint moved from the tracker's position, metres."""
     return float(np.linalg.norm((corrected - X[:, :60]).reshape(-1, 20, 3), axis=-1).mean())
+
+
+class RunningMedian(RunningLengths):
+    """The median of the lengths so far (the state keeps them all: for this comparison, not a stream)."""
+
+    def update(self, rows, state=None):
+        positions = rows.reshape(len(rows), self.skeleton.n_joints, 3)
+        seen = bone_lengths(positions, self.skeleton)[:, None]
+        seen = seen if state is None else np.concatenate([state[0], seen], axis=1)
+        return project_to_lengths(positions, np.median(seen, axis=1), self.skeleton).reshape(rows.shape), (seen,)
+
+
+class SeededMean(RunningLengths):
+    """The running mean started from ``prior`` lengths counted as ``weight`` frames."""
+
+    def __init__(self, skeleton, prior, weight):
+        super().__init__(skeleton)
+        self.prior, self.weight = prior, weight
+
+    def start(self, positions):
+        lengths = bone_lengths(positions, self.skeleton)
+        return self._project(positions, self.weight * self.prior + lengths, np.full((len(positions), 1), self.weight + 1.0))
+
+
+class BalancedMean(RunningLengths):
+    """The running mean, each frame put at it with ``project_to_lengths(method="balanced")``."""
+
+    def _project(self, positions, total, count):
+        return project_to_lengths(positions, total / count, self.skeleton, method="balanced"), (total, count)
+
+
+def compare_keepers(corrector, swings, train):
+    """Worst CV ratio, swings within 2x and worst displacement of each causal length estimate."""
+    prior = np.median(bone_lengths(train.y.reshape(-1, 20, 3), KINECT20), axis=0)
+    keepers = {"running mean (bone_lengths='sequence')": RunningLengths(KINECT20),
+               "running median": RunningMedian(KINECT20),
+               "running mean seeded with the training lengths, weight 10": SeededMean(KINECT20, prior, 10),
+               "running mean seeded with the training lengths, weight 30": SeededMean(KINECT20, prior, 30),
+               "running mean, balanced projection": BalancedMean(KINECT20)}
+    kept = corrector._keeper
+    print("causal length estimate in the corrector                   worst ratio  within 2x  worst displacement (m)")
+    try:
+        for name, keeper in keepers.items():
+            # the smoother's own keeper swapped: the projected frame feeds the next one as it does in the library
+            corrector._keeper = keeper
+            r = np.array([(bone_length_cv(ct) / bone_length_cv(X), displacement(ct, X))
+                          for X in (X for _, X in swings) for ct in [corrector.predict(X)]])
+            print(f"{name:58s} {r[:, 0].max():11.2f}  {np.sum(r[:, 0] <= 2):6d}/15  {r[:, 1].max():22.4f}")
+    finally:
+        corrector._keeper = kept
+    print()
 
 
 def choose_tagger(train, valid, trees, seed):
@@ -111,6 +166,7 @@ def main():
     parser.add_argument("--trees", type=int, default=30)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--held-bones", action="store_true", help="first measure bone_lengths on generated data")
+    parser.add_argument("--keepers", action="store_true", help="also compare causal bone-length estimates")
     parser.add_argument("--calibrate", action="store_true",
                         help="also correct with each person's bone lengths, calibrated on their take e01")
     args = parser.parse_args()
@@ -126,6 +182,8 @@ def main():
     corrector = TemporalSmoother(
         OffsetForestRegressor(n_estimators=args.trees, random_state=args.seed), bone_lengths="sequence"
     ).fit(train.X, train.y, groups=train.groups)
+    if args.keepers:
+        compare_keepers(corrector, swings, train)
     (rms, h, a, leaf), table = choose_tagger(train, valid, args.trees, args.seed)
     print("tagger grid (generated validation RMS, bandwidth, alpha, leaf):")
     for row in table:
