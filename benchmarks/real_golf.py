@@ -30,7 +30,8 @@ mean (the running median, the running mean seeded with the training ground
 truth's median lengths, the running mean with the balanced projection).
 With ``--held-bones`` it first measures what ``bone_lengths="sequence"`` costs
 on held-out generated data (msJE with and without, both tracker profiles,
-``load_paper_splits(scale=0.5)``), the measurement behind its default.
+``load_paper_splits(scale=0.5)``), the measurement behind its default, and
+what it costs with the balanced projection in the smoother's keeper.
 """
 
 from __future__ import annotations
@@ -147,15 +148,18 @@ def choose_tagger(train, valid, trees, seed):
 def held_bones_on_generated(trees, seed):
     """msJE and bone CV of RFRT with and without held bone lengths, on held-out generated sequences."""
     print("bone_lengths on held-out generated data (load_paper_splits(scale=0.5), correction set)")
-    print("tracker        bandwidth  bone_lengths  msJE (m)  bone CV")
+    print("tracker        bandwidth  bone_lengths        msJE (m)  bone CV")
     for tracker in TRACKERS:
         c = load_paper_splits(scale=0.5, tracker=tracker, random_state=seed + 1).correction
         forest = OffsetForestRegressor(n_estimators=trees, random_state=seed).fit(c.X_train, c.y_train)
         for h in (0.01, 0.3):
-            for option in ("free", "sequence"):
-                model = TemporalSmoother(FrozenEstimator(forest), bandwidth=h, bone_lengths=option)
-                pred = model.fit(c.X_train, c.y_train, groups=c.groups_train).predict(c.X_test, groups=c.groups_test)
-                print(f"{tracker:13s}  {h:9g}  {option:12s}  {mean_sum_joint_error(c.y_test, pred):8.4f}  "
+            for option in ("free", "sequence", "sequence, balanced"):
+                model = TemporalSmoother(FrozenEstimator(forest), bandwidth=h, bone_lengths=option.split(",")[0])
+                model.fit(c.X_train, c.y_train, groups=c.groups_train)
+                if option.endswith("balanced"):
+                    model._keeper = BalancedMean(KINECT20)  # the library's smoother projects with the tree walk
+                pred = model.predict(c.X_test, groups=c.groups_test)
+                print(f"{tracker:13s}  {h:9g}  {option:18s}  {mean_sum_joint_error(c.y_test, pred):8.4f}  "
                       f"{bone_length_cv(pred, c.groups_test):7.4f}")
     print()
 
