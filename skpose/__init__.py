@@ -39,7 +39,8 @@ The method, step by step (paper section and equations -> module):
 * per-tree candidates and their kernel density P(D) (Eq. 5, 16) -> ``_candidates``,
   ``_density``
 * the cascade RFRC (Eq. 7-12) -> ``_cascade``; a corrector adapted to one person
-  from a few paired frames -> ``_calibrate``
+  from a few paired frames (an offset) or tracked frames (bone lengths) -> ``_calibrate``;
+  bone lengths, their projection and running estimate -> ``_bones``
 * the temporal energy (Eq. 13-18) and its minimisers -> ``_energy`` (numpy
   reference) and ``_kernels`` (compiled twin, module-level so numba's cache
   finds it; loaded lazily through ``_fastpath``); the model RFRT / RFRCT ->

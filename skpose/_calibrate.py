@@ -117,6 +117,16 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         both); a bone never tracked at both ends takes the median over
         all the frames where its length is known (the tracker's inferred
         joints), and a bone with none keeps the corrector's length.
+    projection : {"balanced", "tree"}, default="balanced"
+        How ``predict`` puts the bones at their lengths
+        (:func:`~skpose._bones.project_to_lengths`): ``"balanced"`` shares
+        each bone's length change between its two ends, ``"tree"`` keeps the
+        hip centre and carries every change down the tree (as
+        ``TemporalSmoother(bone_lengths="sequence")`` does). Balanced is the
+        more accurate on held-out subjects (``docs/results.rst``,
+        "Per-subject calibration": -2.8 % against +2.1 % from tracked frames
+        alone); its 20 sweeps cost about 8 ms a call when frames come one at
+        a time (the tree walk 0.4 ms), little per frame in a batch.
     %(skeleton)s
 
     Attributes
