@@ -150,20 +150,38 @@ def test_composes_with_a_frozen_temporal_smoother_and_its_groups():
     assert not np.allclose(pred, cal.predict(rest))
 
 
-def test_calibrated_lengths_are_closer_to_a_held_out_persons_own():
-    # lifts seen from the front half, as the real-like benchmark's pairs; two subjects held out
+@pytest.fixture(scope="module")
+def lifts():
+    """Lifts seen from the front half, as the real-like benchmark's pairs; subjects 6 and 7 held out."""
     data = make_swings(n_sequences=16, n_subjects=8, action="lift", frame_rate=15.0, view_range=(-45.0, 45.0),
                        random_state=0)
     model = FrozenEstimator(OffsetForestRegressor(10, random_state=0).fit(data.X[data.subject < 6],
                                                                          data.y[data.subject < 6]))
-    before, after = [], []
+    people = []
     for s in (6, 7):
         new = data.subject == s
         first = new & (data.groups == data.groups[new][0])
-        rest = new & ~first
+        people.append((first, new & ~first))  # calibrate on their first take, score the other
+    return data, model, people
+
+
+def test_calibrated_lengths_are_closer_to_a_held_out_persons_own(lifts):
+    data, model, people = lifts
+    before, after = [], []
+    for first, rest in people:
         cal = PersonCalibration(model).fit(data.X[first])  # their first take's tracked frames, no ground truth
         true = _lengths(data.y[rest])
         before.append(np.abs(_lengths(model.predict(data.X[rest])) - true).mean())
         after.append(np.abs(_lengths(cal.predict(data.X[rest])) - true).mean())
     assert all(a < b for a, b in zip(after, before))
     assert np.mean(after) < 0.85 * np.mean(before)
+
+
+def test_paired_offset_and_lengths_beat_the_offset_alone(lifts):
+    data, model, people = lifts
+    errors = {"free": [], "corrected": []}
+    for first, rest in people:
+        for option in errors:
+            cal = PersonCalibration(model, bone_lengths=option).fit(data.X[first], data.y[first])
+            errors[option].append(mean_sum_joint_error(data.y[rest], cal.predict(data.X[rest])))
+    assert np.mean(errors["corrected"]) < 0.97 * np.mean(errors["free"])
