@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import inspect
+
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.frozen import FrozenEstimator
@@ -35,6 +37,11 @@ def _tracked_joints(X, sk):
     X = np.asarray(conform_skeleton_input(None, X, sk, reset=True), dtype=np.float64)
     rows = split_skeleton_rows(mark_untracked_joints(X, sk), sk, check_confidence=False)
     return ~np.isnan(rows.positions).any(axis=2) & (rows.confidences > 0)
+
+
+def _takes_groups(estimator):
+    """Whether ``estimator.predict`` takes ``groups`` (a sequence model, frozen or not)."""
+    return "groups" in inspect.signature(estimator.predict).parameters
 
 
 def _median_lengths(positions, known, sk):
@@ -205,7 +212,10 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
             None: tracked frames alone, no offset (``offset_`` is 0), bone
             lengths only.
         **fit_params : dict
-            Passed to the corrector's ``fit`` (e.g. ``groups``).
+            Passed to the corrector's ``fit`` (e.g. ``groups``); ``groups``
+            also reaches the corrector's ``predict`` on these rows when it
+            takes them (a :class:`TemporalSmoother`: calibration frames of
+            several takes are then smoothed take by take).
 
         Returns
         -------
@@ -242,7 +252,9 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         tracked = _tracked_joints(raw, sk)  # after validation: it refuses what is not skeleton rows
         self.skeleton_ = sk
         self.estimator_ = estimator.fit(X, y, **fit_params)
-        pred = np.asarray(self.estimator_.predict(X), dtype=np.float64)
+        # a sequence model's calibration output follows the takes given to fit, not one long sequence
+        takes = {"groups": fit_params["groups"]} if "groups" in fit_params and _takes_groups(self.estimator_) else {}
+        pred = np.asarray(self.estimator_.predict(X, **takes), dtype=np.float64)
         if y is None:
             self.offset_ = np.zeros(sk.n_position_columns)
         else:

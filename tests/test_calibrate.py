@@ -148,6 +148,15 @@ def test_composes_with_a_frozen_temporal_smoother_and_its_groups():
                                method="balanced")
     np.testing.assert_allclose(pred, plain.reshape(pred.shape))
     assert not np.allclose(pred, cal.predict(rest))
+    # calibration frames of two takes: fit's groups reach the smoother's predict too
+    two = PersonCalibration(FrozenEstimator(smoother), bone_lengths="corrected").fit(rest, groups=groups)
+    out = smoother.predict(rest, groups=groups).reshape(-1, 20, 3)
+    both = (rest[:, 60:][:, KINECT20.bones] > 0) & (rest[:, 60:][:, KINECT20.parent_index[KINECT20.bones]] > 0)
+    lengths = bone_lengths(out, KINECT20)
+    np.testing.assert_allclose(two.bone_lengths_, [np.median(lengths[both[:, k], k]) for k in range(19)])
+    # a per-frame corrector gets no groups in predict
+    forest = FrozenEstimator(smoother.estimator_)
+    assert PersonCalibration(forest).fit(rest, groups=groups).bone_lengths_.shape == (19,)
 
 
 @pytest.fixture(scope="module")
