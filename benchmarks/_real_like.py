@@ -162,7 +162,7 @@ def _fit_predict(model, Xtr, ytr, gtr, Xte, gte, fit_groups):
 
 #: Calibration variants: name -> (PersonCalibration parameters, paired (fit gets y), seconds).
 CALIBRATIONS = {
-    "offset (paired)": ({}, True, (1.0, 3.0, 10.0)),
+    "offset (paired)": ({"bone_lengths": "free"}, True, (1.0, 3.0, 10.0)),
     "bone lengths (tracked frames alone)": ({"bone_lengths": "corrected"}, False, (1.0, 3.0, 10.0)),
     "bone lengths (tracked frames alone), tree projection": (
         {"bone_lengths": "corrected", "projection": "tree"}, False, (10.0,)),

@@ -28,7 +28,7 @@ from ._validation import (
 __all__ = ["PersonCalibration"]
 
 
-#: Where ``fit`` takes the person's bone lengths from (``"auto"`` resolves in ``fit``).
+#: Where ``fit`` takes the person's bone lengths from.
 _SOURCES = ("free", "corrected", "tracked", "ground-truth")
 
 
@@ -87,9 +87,9 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
     On held-out subjects of generated pairs with a real tracker's error
     (``docs/results.rst``, "Per-subject calibration"), ten seconds of a
     person's frames lower the default forest's limb-joint error by 2.8 %
-    from tracked frames alone, by 9.7 % from paired frames (the offset), and
-    by 15.5 % from paired frames with ``bone_lengths="corrected"`` (offset
-    and lengths). Calibrate on frames facing the sensor.
+    from tracked frames alone, by 15.5 % from paired frames (offset and
+    lengths, the default; 9.7 % for the offset alone, ``bone_lengths="free"``).
+    Calibrate on frames facing the sensor.
 
     Wrap an already fitted corrector in :class:`~sklearn.frozen.FrozenEstimator`
     so that ``fit`` only calibrates: ``PersonCalibration(FrozenEstimator(model))
@@ -104,7 +104,7 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         (:class:`OffsetForestRegressor`, :class:`CascadeRegressor`,
         :class:`TemporalSmoother`, ...). ``None`` means
         ``OffsetForestRegressor()``.
-    bone_lengths : {"auto", "free", "corrected", "tracked", "ground-truth"}, default="auto"
+    bone_lengths : {"corrected", "free", "tracked", "ground-truth"}, default="corrected"
         Where the person's bone lengths come from:
 
         - ``"corrected"``: the corrector's output on the calibration frames
@@ -115,9 +115,12 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
           places joints where markers would not: its hips are narrower);
         - ``"ground-truth"``: the lengths of ``y`` (needs ``y``);
         - ``"free"``: no lengths, the output's bones stay as the corrector
-          gives them;
-        - ``"auto"``: ``"free"`` when ``y`` is given (the offset alone),
-          ``"corrected"`` when it is not.
+          gives them (the offset alone; needs ``y``).
+
+        The default takes the lengths with or without ``y``: with paired
+        frames, offset and lengths together lower the error on held-out
+        subjects by 15.5 % where the offset alone gives 9.7 %
+        (``docs/results.rst``, "Per-subject calibration").
 
         Each is the per-bone median over the frames where the tracker tracked
         both ends of the bone (for ``"ground-truth"``: where ``y`` knows
@@ -146,7 +149,7 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
     bone_lengths_ : ndarray of shape (J - 1,) or None
         The person's length of bone ``k`` (joint ``skeleton.bones[k]`` to its
         parent), in the units of ``X``; NaN for a bone that keeps the
-        corrector's length; None when ``bone_lengths`` resolved to ``"free"``.
+        corrector's length; None when ``bone_lengths="free"``.
     skeleton_ : Skeleton
     n_features_in_ : int
 
@@ -185,12 +188,12 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
 
     _parameter_constraints = {
         "estimator": [HasMethods(["fit", "predict"]), None],
-        "bone_lengths": [StrOptions({"auto", *_SOURCES})],
+        "bone_lengths": [StrOptions(set(_SOURCES))],
         "projection": [StrOptions({"balanced", "tree"})],
         "skeleton": SKELETON,
     }
 
-    def __init__(self, estimator=None, *, bone_lengths="auto", projection="balanced", skeleton="kinect20"):
+    def __init__(self, estimator=None, *, bone_lengths="corrected", projection="balanced", skeleton="kinect20"):
         self.estimator = estimator
         self.bone_lengths = bone_lengths
         self.projection = projection
@@ -224,8 +227,6 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         self._validate_params()
         sk = get_skeleton(self.skeleton)
         source = self.bone_lengths
-        if source == "auto":
-            source = "free" if y is not None else "corrected"
         if y is None and source in ("free", "ground-truth"):
             raise ValueError(
                 f"bone_lengths={self.bone_lengths!r} needs ground truth y: without y, PersonCalibration "

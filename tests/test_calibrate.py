@@ -22,7 +22,7 @@ def test_a_persons_constant_error_is_learned_from_a_few_frames():
     new_X[:, :60] += shift
     new_Y, new_G = Y[G >= 4], G[G >= 4]
     calib, rest = np.flatnonzero(new_G == 4)[:20], new_G == 5
-    cal = PersonCalibration(FrozenEstimator(model)).fit(new_X[calib], new_Y[calib])
+    cal = PersonCalibration(FrozenEstimator(model), bone_lengths="free").fit(new_X[calib], new_Y[calib])
     assert cal.estimator_ is not model and cal.estimator_.estimator is model  # frozen: not refitted
     before = mean_sum_joint_error(new_Y[rest], model.predict(new_X[rest]))
     after = mean_sum_joint_error(new_Y[rest], cal.predict(new_X[rest]))
@@ -73,7 +73,7 @@ def frozen():
 
 def test_tracked_frames_alone_give_the_median_output_lengths_and_predictions_have_them(frozen):
     person = X[G == 4]
-    cal = PersonCalibration(frozen).fit(person)  # y=None: bone_lengths="auto" is "corrected"
+    cal = PersonCalibration(frozen).fit(person)  # y=None: the default bone_lengths="corrected"
     assert np.all(cal.offset_ == 0.0) and cal.bone_lengths_.shape == (19,)
     # the median over the frames where the tracker tracked both ends of the bone
     out, conf = _lengths(frozen.predict(person)), person[:, 60:] > 0
@@ -90,7 +90,7 @@ def test_tracked_frames_alone_give_the_median_output_lengths_and_predictions_hav
     np.testing.assert_allclose(truth.bone_lengths_, np.median(_lengths(Y[G == 4]), axis=0))
     assert np.any(truth.offset_ != 0.0)  # paired: the offset as well
     # paired with the default: the offset alone, as before
-    assert PersonCalibration(frozen).fit(person, Y[G == 4]).bone_lengths_ is None
+    assert PersonCalibration(frozen, bone_lengths="free").fit(person, Y[G == 4]).bone_lengths_ is None
 
 
 def test_untracked_bones(frozen):
