@@ -33,7 +33,8 @@ The method, step by step (paper section and equations -> module):
 * robust scale lambda(ST) (Eq. 1-2) -> ``_scale``
 * features H(ST), ``SkeletonNormalizer`` (Sec. 3.2) -> ``_normalizer``
 * offsets D = (GT - ST) / lambda and CT = ST + lambda f (Eq. 3, 6), the RFRA and
-  K-SYS targets -> ``_targets``; the offset meta-estimator -> ``_offset``
+  K-SYS targets -> ``_targets``; the offset meta-estimator -> ``_offset``;
+  one forest for the skeleton and the tag (Eq. 3-6 with 16) -> ``_posetag``
 * the random forest RFR and its leaf table (Sec. 3.3.2, Eq. 4) -> ``_forest``,
   ``_leaves``; compact pickles -> ``_compact``
 * per-tree candidates and their kernel density P(D) (Eq. 5, 16) -> ``_candidates``,
@@ -93,6 +94,7 @@ from ._leaves import LeafTable
 from ._nearest import NearestExemplarRegressor
 from ._normalizer import SkeletonNormalizer, bone_directions
 from ._offset import OffsetRegressor
+from ._posetag import PoseTagRegressor
 from ._persist import load, save, trusted_types
 from ._causal import CausalStream, SequenceRoutingWarning
 from ._model_file import load_model, save_model
@@ -134,6 +136,7 @@ __all__ = [
     "NearestExemplarRegressor",
     "OffsetForestRegressor",
     "PersonCalibration",
+    "PoseTagRegressor",
     "OneEuroFilter",
     "OffsetRegressor",
     "SequenceRoutingWarning",

@@ -275,6 +275,8 @@ def minimize_frames(C, inv_s2, prior, alpha, bounds=None, tol=1e-6, max_iter=200
         ``None`` minimises :math:`-\\log P` alone.
     alpha : float
     bounds : (low, high) or None
+        Box of the outputs: scalars, or arrays of shape (d,) or (n, d) (per
+        column, per frame and column; infinite for an unbounded column).
     tol : float
         Stop a start when its move is below ``tol * sigma``.
     max_iter : int
@@ -358,6 +360,13 @@ def _viterbi(states, C, inv_s2, alpha):
     return states[np.arange(m), path]
 
 
+def _bounds_of_rows(bounds, idx):
+    """The bounds of frames ``idx``: per-frame (n, d) arrays are indexed, others shared."""
+    if bounds is None:
+        return None
+    return tuple(b[idx] if np.ndim(b) == 2 else b for b in bounds)
+
+
 def smooth_offline(C, inv_s2, alpha, causal, bounds=None, tol=1e-6, max_iter=200, max_sweeps=100):
     """Non-causal minimum of the total energy of one sequence.
 
@@ -369,7 +378,7 @@ def smooth_offline(C, inv_s2, alpha, causal, bounds=None, tol=1e-6, max_iter=200
     the prior at the neighbours' mean and weight :math:`2(1-\\alpha)`
     (:math:`1-\\alpha` at the ends). No step increases the energy.
 
-    C (m, K, d), inv_s2 (m,), causal (m, d) -> (m, d).
+    C (m, K, d), inv_s2 (m,), causal (m, d) -> (m, d); bounds as for :func:`minimize_frames`.
     """
     m, K, d = C.shape
     if m == 1 or alpha >= 1.0:
@@ -388,7 +397,7 @@ def smooth_offline(C, inv_s2, alpha, causal, bounds=None, tol=1e-6, max_iter=200
             nb_sum[right < m] += Y[right[right < m]]
             frames = _Frames(
                 C[idx], inv_s2[idx], nb_sum / n_nb[idx][:, None], alpha,
-                b=(1.0 - alpha) * n_nb[idx], bounds=bounds,
+                b=(1.0 - alpha) * n_nb[idx], bounds=_bounds_of_rows(bounds, idx),
             )
             # start from where we are, so the block energy cannot rise
             cur = (Y[idx] - frames.centre)[:, None, :]

@@ -83,8 +83,9 @@ def minimize_frames(C, inv_s2, prior, alpha, bounds, tol, max_iter, *, starts, k
     out = np.empty((n, d))
     has_prior = prior is not None
     has_bounds = bounds is not None
-    lo = np.full(d, bounds[0] if has_bounds else 0.0)
-    hi = np.full(d, bounds[1] if has_bounds else 0.0)
+    # (low, high) scalars, per column (d,) or per frame and column (n, d)
+    lo = np.ascontiguousarray(np.broadcast_to(bounds[0] if has_bounds else 0.0, (n, d)), dtype=np.float64)
+    hi = np.ascontiguousarray(np.broadcast_to(bounds[1] if has_bounds else 0.0, (n, d)), dtype=np.float64)
     _kernels().minimize(
         np.ascontiguousarray(C), np.ascontiguousarray(inv_s2, dtype=np.float64),
         np.ascontiguousarray(prior) if has_prior else np.zeros((n, d)), has_prior, float(alpha),

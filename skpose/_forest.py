@@ -190,18 +190,26 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
             skeleton=self.skeleton, include_confidence=self.include_confidence,
             sensor_features=self.sensor_features,
         ).fit(batch.X)
-        features = self.normalizer_._features(batch.rows)
+        features = self._training_features(batch, D)
         params = {k: getattr(self, k) for k in _FOREST_PARAMS}
         self.forest_ = make_forest(self.ensemble, **params).fit(features, D)
         if known is not None:
             known_leaf_means(self.forest_, features, D, known)
         self._rebuild_derived()
 
+    def _features(self, batch):
+        """What the trees split on: H(ST) of the batch (Sec. 3.2)."""
+        return self.normalizer_._features(batch.rows)
+
+    def _training_features(self, batch, D):
+        # the features of the training rows, given their targets D (a subclass may derive features from them)
+        return self._features(batch)
+
     def _regress(self, batch):
-        return self.leaf_table_.mean(self.normalizer_._features(batch.rows))
+        return self.leaf_table_.mean(self._features(batch))
 
     def _regress_candidates(self, batch):
-        return self.leaf_table_.candidates(self.normalizer_._features(batch.rows))
+        return self.leaf_table_.candidates(self._features(batch))
 
     @property
     def feature_importances_(self):

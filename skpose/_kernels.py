@@ -204,8 +204,8 @@ def minimize(C_all, inv_all, prior_all, has_prior, alpha, lo_all, hi_all, has_bo
         hi = np.empty(d)
         for j in range(d):
             prior[j] = (prior_all[i, j] - centre[j]) if has_prior else 0.0
-            lo[j] = lo_all[j] - centre[j] if has_bounds else 0.0
-            hi[j] = hi_all[j] - centre[j] if has_bounds else 0.0
+            lo[j] = lo_all[i, j] - centre[j] if has_bounds else 0.0
+            hi[j] = hi_all[i, j] - centre[j] if has_bounds else 0.0
         if d == 1:
             out[i, 0] = _min_1d(C, inv_s2, alpha, a, b, prior, has_prior, lo, hi, has_bounds, tol, max_iter,
                                 grid_step, grid_cap, n_seeds) + centre[0]

@@ -140,11 +140,7 @@ class _BaseOffsetRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, Regressor
             self, X, y, reset=True, skeleton=sk, allow_references=True, multi_output=True, y_numeric=True, allow_nan_y=True
         )
         batch = _SkeletonInput(X, sk)
-        if y.ndim != 2 or y.shape[1] != sk.n_position_columns:
-            raise ValueError(
-                f"y has shape {y.shape}; expected (n_samples, {sk.n_position_columns}) "
-                f"ground-truth joint positions of skeleton {sk.name!r}."
-            )
+        y, extra = self._split_targets(y, sk)
         check_positive_scale(batch.scale, "input skeletons (X rows)")
         truth = y.reshape(len(batch), sk.n_joints, 3)
         unknown = ~np.isfinite(truth)
@@ -157,6 +153,7 @@ class _BaseOffsetRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, Regressor
         if unknown.any():
             D[unknown.reshape(len(batch), -1)] = np.nan
         D, known = fill_unknown_targets(D)
+        D, known = self._with_extra_targets(D, known, extra)
         self.skeleton_ = sk
         # a joint no row knows: predicted as the tracker gave it, whatever the target kind
         # (a filled 0 is "no correction" only for offsets; for hip-centred or exemplar
@@ -164,6 +161,19 @@ class _BaseOffsetRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, Regressor
         self.unknown_joints_ = ~np.isfinite(y.reshape(len(batch), sk.n_joints, 3)).all(axis=2).any(axis=0)
         self._fit_regressor(batch, D, known)
         return self
+
+    def _split_targets(self, y, sk):
+        """The ground-truth joint positions of ``y`` and any further target columns (none here)."""
+        if y.ndim != 2 or y.shape[1] != sk.n_position_columns:
+            raise ValueError(
+                f"y has shape {y.shape}; expected (n_samples, {sk.n_position_columns}) "
+                f"ground-truth joint positions of skeleton {sk.name!r}."
+            )
+        return y, None
+
+    def _with_extra_targets(self, D, known, extra):
+        """The regressed targets: the encoded skeleton ``D``, and what ``_split_targets`` set aside."""
+        return D, known
 
     def _batch(self, X):
         check_fitted(self)

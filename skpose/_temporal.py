@@ -20,7 +20,7 @@ from sklearn.utils import check_array, check_consistent_length
 from sklearn.utils.validation import has_fit_parameter, validate_data
 
 from ._bones import length_keeper
-from ._candidates import candidate_source
+from ._candidates import _unwrap, candidate_source
 from ._causal import SequenceModelMixin, negated_error, run_causal, warn_if_unrouted
 from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smooth_offline
 from ._folds import out_of_fold_apply, sequence_cv
@@ -106,6 +106,16 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         Box constraint on every output, e.g. ``(0, 1)`` for tags. A smoother
         with bounds is a tagger: skeleton targets (``3 J`` columns) are refused
         at fit with a message saying so.
+    tag_bandwidth : float, default=0.1
+        :math:`h_\\Upsilon` of the tag, for an ``estimator`` that predicts the
+        skeleton and the tag together (:class:`PoseTagRegressor`; ignored
+        otherwise). The joint density of each frame is the product of Eq. 5's
+        kernel (:math:`\\lambda_i h`, ``bandwidth``) and Eq. 16's
+        (:math:`h_\\Upsilon`), and one energy is minimised over both: its
+        temporal term weighs a tag step of :math:`h_\\Upsilon` as much as a
+        joint step of :math:`\\lambda_i h`. The tag stays in [0, 1]. The
+        default is the best of the tuning grid on the generated correction set
+        (``benchmarks/pose_tag.py``); the paper's :math:`h_\\Upsilon` is 0.03.
     mode : {"causal", "offline"}, default="causal"
         ``"offline"`` minimises the paper's sequence energy (zero-velocity
         prior, whatever ``prior`` says): with the future in view there is no
@@ -186,6 +196,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         "alpha": [Interval(Real, 0, 1, closed="both")],
         "bandwidth": [Interval(Real, 0, None, closed="neither"), StrOptions({"auto"})],
         "bounds": [tuple, None],
+        "tag_bandwidth": [Interval(Real, 0, None, closed="neither")],
         "mode": [StrOptions({"causal", "offline"})],
         "tol": [Interval(Real, 0, None, closed="neither")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
@@ -197,13 +208,14 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
     }
 
     def __init__(
-        self, estimator=None, *, alpha=0.5, bandwidth="auto", bounds=None, mode="causal", tol=1e-6, max_iter=200,
-        bone_lengths="free", prior="paper", damping=0.5, n_jobs=None, verbose=0,
+        self, estimator=None, *, alpha=0.5, bandwidth="auto", bounds=None, tag_bandwidth=0.1, mode="causal",
+        tol=1e-6, max_iter=200, bone_lengths="free", prior="paper", damping=0.5, n_jobs=None, verbose=0,
     ):
         self.estimator = estimator
         self.alpha = alpha
         self.bandwidth = bandwidth
         self.bounds = bounds
+        self.tag_bandwidth = tag_bandwidth
         self.mode = mode
         self.tol = tol
         self.max_iter = max_iter
@@ -278,6 +290,11 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         self.n_outputs_ = 1 if y.ndim == 1 else y.shape[1]
         with timed("TemporalSmoother", f"(step 2 of {n_steps}) candidate tables", self.verbose):
             self._rebuild_derived()
+        if self._tag is not None and bounds is not None:
+            raise ValueError(
+                f"bounds={self.bounds} is for taggers; the tag of {type(_unwrap(self.estimator_)).__name__} "
+                "is kept in [0, 1] already and its joints are unbounded: use bounds=None."
+            )
         if self.bandwidth == "auto":
             with timed("TemporalSmoother", "(step 3 of 3) bandwidth='auto' (out-of-fold fits)", self.verbose):
                 self.bandwidth_, self.alpha_ = self._auto_bandwidth(X, y, groups, params)
@@ -318,7 +335,9 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         -------
         bandwidth, alpha : float, float
         """
-        Y = y.reshape(y.shape[0], -1)
+        # a joint model's bandwidth is the pose's: its tag has its own (tag_bandwidth)
+        p = self._n_pose()
+        Y = y.reshape(y.shape[0], -1)[:, :p]
         alpha = float(self.alpha)
         g = check_groups(groups, X.shape[0])
         seqs = [rows for rows in sequence_indices(g) if rows.size > 1]
@@ -327,7 +346,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         # over the known coordinates only (ground truth with gaps)
         v2 = np.mean(np.concatenate([np.nansum(np.diff(Y[r], axis=0) ** 2, axis=1) for r in seqs]))
         C, scale = self._out_of_fold_candidates(X, y, g, params)
-        per_frame = mean_over_candidates(C)
+        per_frame = mean_over_candidates(C)[:, :p]
         r = float(np.mean(np.nansum((per_frame - Y) ** 2, axis=1)))
         unit = float(np.median(world_unit(scale)))
         if alpha >= 1.0:
@@ -339,7 +358,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
             gain = K[np.argmin(v2 * (1 - K) ** 2 / K**2 + r * K / (2 - K))]
             sigma2 = alpha * (1.0 - gain) / ((1.0 - alpha) * gain)
             bandwidth = float(max(np.sqrt(sigma2), 1e-3) / unit)
-        smoothed = self._run_with(C, scale, g, bandwidth, alpha)
+        smoothed = self._run_with(C, scale, g, bandwidth, alpha)[:, :p]
         skeleton = self._score_skeleton()
         if negated_error(Y, smoothed, skeleton) < negated_error(Y, per_frame, skeleton):
             return PER_FRAME_BANDWIDTH, 1.0
@@ -358,11 +377,10 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         """Causal outputs on given candidates at a trial bandwidth and weight (fitted state untouched)."""
         trial = copy.copy(self)
         trial.bandwidth_, trial.alpha_ = bandwidth, alpha
-        inputs = (C, trial._inv_s2(scale))
-        return run_causal(trial, inputs, sequence_indices(groups), self.n_outputs_)
+        return run_causal(trial, trial._inputs(C, scale), sequence_indices(groups), self.n_outputs_)
 
     # -------------------------------------------------------------- helpers
-    _derived_attributes = ("_source", "_keeper")
+    _derived_attributes = ("_source", "_keeper", "_tag")
 
     def _rebuild_derived(self):
         # unfitted, or a copy taken while fitting (scikit-learn's metadata routing
@@ -375,7 +393,13 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
             self._source = candidate_source(self.estimator_)
         except (AttributeError, NotFittedError):
             return
-        self._keeper = length_keeper(self.bone_lengths, self.n_outputs_, self._score_skeleton() or "kinect20")
+        # a joint pose-and-tag model (PoseTagRegressor) says where its tag is
+        self._tag = getattr(_unwrap(self.estimator_), "tag_index_", None)
+        self._keeper = length_keeper(self.bone_lengths, self._n_pose(), self._score_skeleton() or "kinect20")
+
+    def _n_pose(self):
+        """Outputs before the tag of a joint model: all of them otherwise."""
+        return self.n_outputs_ if self._tag is None else self._tag
 
     def _candidates(self, X):
         values, scale = self._source(X)
@@ -388,25 +412,67 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         sigma = self.bandwidth_ * world_unit(scale)
         return 1.0 / sigma**2
 
-    def _first(self, C):
-        y = mean_over_candidates(C)
-        bounds = self._bounds()
-        return y if bounds is None else np.clip(y, *bounds)
+    def _output_bounds(self):
+        """Box of the outputs: ``bounds``, or for a joint model the tag's [0, 1] (per column)."""
+        if self._tag is None:
+            return self._bounds()
+        low, high = np.full(self.n_outputs_, -np.inf), np.full(self.n_outputs_, np.inf)
+        low[self._tag], high[self._tag] = 0.0, 1.0
+        return low, high
+
+    # -- a joint model's tag in the minimiser's units --
+    def _inputs(self, C, scale):
+        """Per-row inputs of the causal protocol: candidates and :math:`1/\\sigma_i^2`, plus the tag factor.
+
+        A joint model's tag column is multiplied by :math:`\\sigma_i / h_\\Upsilon`, so that
+        one isotropic kernel of width :math:`\\sigma_i = \\lambda_i h_D` is the product of
+        Eq. 5's and Eq. 16's, and the temporal term weighs a tag step of
+        :math:`h_\\Upsilon` as a pose step of :math:`\\sigma_i`.
+        """
+        inv_s2 = self._inv_s2(scale)
+        if self._tag is None:
+            return C, inv_s2
+        factor = 1.0 / (np.sqrt(inv_s2) * float(self.tag_bandwidth))
+        C = C.copy()
+        C[:, :, self._tag] *= factor[:, None]
+        return C, inv_s2, factor
+
+    def _working(self, y, inputs, back=False):
+        """Outputs ``y`` (n, d) in the minimiser's units (``back``: from them), a copy for a joint model."""
+        if self._tag is None:
+            return y
+        y = y.copy()
+        factor = inputs[2]
+        y[:, self._tag] = y[:, self._tag] / factor if back else y[:, self._tag] * factor
+        return y
+
+    def _working_bounds(self, inputs):
+        bounds = self._output_bounds()
+        if self._tag is None:
+            return bounds
+        factor = inputs[2][:, None]
+        return bounds[0] * np.ones_like(factor), np.where(np.isfinite(bounds[1]), bounds[1] * factor, np.inf)
 
     # -- the causal-model protocol of skpose._causal --
     def _prepare(self, X):
-        C, scale = self._candidates(X)
-        return C, self._inv_s2(scale)
+        return self._inputs(*self._candidates(X))
 
     def _start(self, inputs):
-        return self._kept(self._first(inputs[0]), None, None)
+        return self._kept(self._first_output(inputs), None, None)
+
+    def _first_output(self, inputs):
+        """The first frame of a sequence: the candidates' mean, in the box."""
+        y = self._working(mean_over_candidates(inputs[0]), inputs, back=True)
+        bounds = self._output_bounds()
+        return y if bounds is None else np.clip(y, *bounds)
 
     def _next(self, inputs, state):
-        C, inv_s2 = inputs
+        C, inv_s2 = inputs[:2]
+        prior = self._working(self._predicted(state), inputs)
         y = minimize_frames(
-            C, inv_s2, self._predicted(state), self.alpha_, self._bounds(), float(self.tol), int(self.max_iter)
+            C, inv_s2, prior, self.alpha_, self._working_bounds(inputs), float(self.tol), int(self.max_iter)
         )
-        return self._kept(y, state[0], state[2:])
+        return self._kept(self._working(y, inputs, back=True), state[0], state[2:])
 
     def _predicted(self, state):
         """Where the temporal term pulls frame i: Eq. 14/18's :math:`y_{i-1}`, or its damped extrapolation."""
@@ -414,7 +480,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         if self._causal_prior() == "paper":
             return last
         guess = last + float(self.damping) * velocity
-        bounds = self._bounds()
+        bounds = self._output_bounds()
         return guess if bounds is None else np.clip(guess, *bounds)
 
     def _causal_prior(self):
@@ -425,7 +491,9 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
     def _kept(self, y, last, lengths):
         """The output and the state: y, its velocity, then the running bone lengths when they are held."""
         if self._keeper is not None:
-            y, lengths = self._keeper.update(y, lengths or None)
+            p = self._n_pose()
+            pose, lengths = self._keeper.update(y[:, :p], lengths or None)
+            y = pose if self._tag is None else np.column_stack([pose, y[:, p:]])
         else:
             lengths = ()
         velocity = np.zeros_like(y) if last is None else y - last
@@ -438,16 +506,19 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         what = "predict, causal pass" if offline else "predict"
         out = run_causal(self, inputs, seqs, self.n_outputs_, Progress("TemporalSmoother", what, n, self.verbose))
         if offline:
-            C, inv_s2 = inputs
+            C, inv_s2 = inputs[:2]
             progress = Progress("TemporalSmoother", "predict, offline pass", n, self.verbose)
             done = 0
+            p = self._n_pose()
             for rows in seqs:
-                out[rows] = smooth_offline(
-                    C[rows], inv_s2[rows], self.alpha_, out[rows], self._bounds(),
+                part = tuple(a[rows] for a in inputs)
+                bounds = self._working_bounds(part)
+                out[rows] = self._working(smooth_offline(
+                    C[rows], inv_s2[rows], self.alpha_, self._working(out[rows], part), bounds,
                     float(self.tol), int(self.max_iter),
-                )
+                ), part, back=True)
                 if self._keeper is not None:
-                    out[rows] = self._keeper.project_sequence(out[rows])
+                    out[rows, :p] = self._keeper.project_sequence(out[rows, :p])
                 done += len(rows)
                 progress.update(done)
         return out
@@ -469,8 +540,9 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         """
         X = self._check_frames(X)
         g = check_groups(groups, X.shape[0])
-        C, inv_s2 = self._prepare(X)
-        Y = np.asarray(y, dtype=np.float64).reshape(X.shape[0], -1)
+        inputs = self._prepare(X)
+        C, inv_s2 = inputs[:2]
+        Y = self._working(np.asarray(y, dtype=np.float64).reshape(X.shape[0], -1), inputs)
         return np.array(
             [sequence_energy(Y[r], C[r], inv_s2[r], self.alpha_) for r in sequence_indices(g)]
         )

@@ -130,6 +130,7 @@ EXPECTED_FAILED_CHECKS: dict[str, dict[str, str]] = {
     "OffsetForestRegressor": {c: _reason(c) for c in _REGRESSOR},
     "NearestExemplarRegressor": {c: _reason(c) for c in _REGRESSOR},
     "CascadeRegressor": {c: _reason(c) for c in _REGRESSOR},
+    "PoseTagRegressor": {c: _reason(c) for c in _REGRESSOR},
     "PersonCalibration": {c: _reason(c) for c in _REGRESSOR},
     "OneEuroFilter": {c: _reason(c) for c in _REGRESSOR},
     "HoltFilter": {c: _reason(c) for c in _REGRESSOR},
@@ -231,18 +232,30 @@ def test_synthetic_rows_are_rejected_with_a_clear_message(cls):
 # --------------------------------------------------------------------------
 
 class SkeletonData(NamedTuple):
-    """Toy skeleton rows for the twins: X (n, 4 J), Y (n, 3 J), G (n,), the skeleton's name and J."""
+    """Toy skeleton rows for the twins: X (n, 4 J), Y (n, 3 J), G (n,), the skeleton's name, J, tags (n,)."""
 
     X: np.ndarray
     Y: np.ndarray
     G: np.ndarray
     skeleton: str
     J: int
+    tags: np.ndarray
 
 
 def _toy(skeleton, n_frames):
-    X, Y, _, G = toy_skeletons(n_frames=n_frames, n_sequences=4, random_state=3, skeleton=skeleton)
-    return SkeletonData(X, Y, G, skeleton, skpose.get_skeleton(skeleton).n_joints)
+    X, Y, T, G = toy_skeletons(n_frames=n_frames, n_sequences=4, random_state=3, skeleton=skeleton)
+    return SkeletonData(X, Y, G, skeleton, skpose.get_skeleton(skeleton).n_joints, T)
+
+
+# Estimators fitted on the skeleton and then the tag: their twins' Y has 3 J + 1 columns.
+POSE_AND_TAG = {"PoseTagRegressor"}
+
+
+def data_for(est, d):
+    """The toy data ``est`` is fitted on: ``d``, with the tag after the joints for POSE_AND_TAG."""
+    if type(est).__name__ in POSE_AND_TAG:
+        return d._replace(Y=np.column_stack([d.Y, d.tags]))
+    return d
 
 
 # Every twin runs on the Kinect v1 layout and on a 25-joint (Kinect v2) one, smaller to stay fast.
@@ -418,7 +431,7 @@ def _twin_missing_and_inf(est, d):
     if get_tags(est).target_tags.required:
         y = d.Y.copy()
         y[0, 0] = np.nan
-        if y.shape[1] == p:
+        if y.shape[1] in (p, p + 1):  # the skeleton, or the skeleton then the tag
             # ground truth with gaps (docs: own recordings) is learnt from the known entries
             assert np.all(np.isfinite(np.asarray(_out(_fit(clone(est), d, y=y), d))))
             y[0, 0] = np.inf
@@ -446,7 +459,8 @@ def _twin_joint_arrays(est, d):
     p, n = 3 * d.J, d.X.shape[0]
     positions = d.X[:, :p].reshape(n, d.J, 3)
     with_conf = np.concatenate([positions, d.X[:, p:, None]], axis=2)
-    fitted = _fit(clone(est), d, X=with_conf, y=d.Y.reshape(n, d.J, 3))
+    y = d.Y.reshape(n, d.J, 3) if d.Y.shape[1] == p else d.Y  # (n, J, 3) has no room for a tag
+    fitted = _fit(clone(est), d, X=with_conf, y=y)
     assert fitted.n_features_in_ == d.X.shape[1]
     ref = _fit(clone(est), d)
     _assert_same(_out(fitted, d, X=with_conf), _out(ref, d))
@@ -550,14 +564,16 @@ assert not missing, f"sklearn checks mapped to twins that do not exist: {missing
 @pytest.mark.parametrize("check", sorted(SKELETON_API), ids=str)
 @pytest.mark.parametrize("cls", SKELETON_ESTIMATORS, ids=lambda c: c.__name__)
 def test_skeleton_api(cls, check, skeleton):
-    SKELETON_API[check](on_skeleton(fast_instance(cls), skeleton), DATASETS[skeleton])
+    est = on_skeleton(fast_instance(cls), skeleton)
+    SKELETON_API[check](est, data_for(est, DATASETS[skeleton]))
 
 
 @pytest.mark.parametrize("cls", SKELETON_ESTIMATORS, ids=lambda c: c.__name__)
 def test_32_joint_smoke(cls):
     """Every skeleton estimator fits, predicts and streams on the 32-joint Azure Kinect skeleton."""
-    d = _toy("azure32", 10)
-    est = _fit(on_skeleton(fast_instance(cls), "azure32"), d)
+    est = on_skeleton(fast_instance(cls), "azure32")
+    d = data_for(est, _toy("azure32", 10))
+    est = _fit(est, d)
     out = np.asarray(_out(est, d))
     assert out.shape[0] == d.X.shape[0] and np.all(np.isfinite(out))
     if hasattr(est, "stream") and getattr(est, "mode", "causal") == "causal":
