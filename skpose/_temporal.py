@@ -269,6 +269,12 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         check_consistent_length(X, y)
         check_groups(groups, X.shape[0])
         warn_if_unrouted(self, groups, "fit")
+        joint = type(_unwrap(self._base()))
+        if bounds is not None and getattr(joint, "tag_index_", None) is not None:
+            raise ValueError(
+                f"bounds={self.bounds} is for taggers; the tag of {joint.__name__} is kept in [0, 1] "
+                "already and its joints are unbounded: use bounds=None."
+            )
         if bounds is not None:
             self._check_tags(y)
             if np.any((y < bounds[0]) | (y > bounds[1])):
@@ -290,11 +296,6 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         self.n_outputs_ = 1 if y.ndim == 1 else y.shape[1]
         with timed("TemporalSmoother", f"(step 2 of {n_steps}) candidate tables", self.verbose):
             self._rebuild_derived()
-        if self._tag is not None and bounds is not None:
-            raise ValueError(
-                f"bounds={self.bounds} is for taggers; the tag of {type(_unwrap(self.estimator_)).__name__} "
-                "is kept in [0, 1] already and its joints are unbounded: use bounds=None."
-            )
         if self.bandwidth == "auto":
             with timed("TemporalSmoother", "(step 3 of 3) bandwidth='auto' (out-of-fold fits)", self.verbose):
                 self.bandwidth_, self.alpha_ = self._auto_bandwidth(X, y, groups, params)
