@@ -19,7 +19,7 @@ every model, it compares
 Reported: msJE of the skeleton (``mean_sum_joint_error``), tag RMS
 (``tag_rms_error``) and the tag's lag in frames (``lag_frames``, per test
 sequence, positive = behind). Every smoother is tuned the same way, on a
-hold-out 30 % of the training sequences (the forests fitted on the rest):
+hold-out of 30 % of the training golfers (the forests fitted on the others' takes):
 ``bandwidth`` x ``alpha`` over the lag table's quick grid, by msJE for the
 corrector and the joint model, by tag RMS for the tagger; then the joint
 model's ``tag_bandwidth`` by tag RMS at its chosen pair. The smoothers of the
@@ -43,13 +43,18 @@ import numpy as np
 from sklearn.frozen import FrozenEstimator
 from sklearn.model_selection import GroupShuffleSplit, ParameterGrid
 
-from skpose import PoseTagRegressor, TemporalSmoother, baselines
+from sklearn.ensemble import RandomForestRegressor
+from sklearn.pipeline import make_pipeline
+
+from skpose import PoseTagRegressor, SkeletonNormalizer, TemporalSmoother, baselines
 from skpose.datasets import load_paper_splits
 from skpose.metrics import lag_frames, mean_sum_joint_error, tag_rms_error
 
 GRID = {"bandwidth": [0.03, 0.3, 1.0], "alpha": [0.3, 0.5, 0.9, 1.0]}
 TAG_BANDWIDTHS = [0.03, 0.1, 0.3, 1.0]
-TAG_WEIGHTS = [1.0, "balanced", 10.0]
+TAG_WEIGHTS = [0.03, 0.1, 0.3, 1.0, "balanced", 10.0]
+# the joint models run in time (with and without the tag feature)
+JOINT_WEIGHTS = ["balanced", 0.1]
 MAX_LAG = 20  # as the lag table: a smoothed tag can trail by 10 frames
 
 
@@ -103,9 +108,14 @@ def smooth(base, X_fit, y_fit, g_fit, X, g, **params):
     return model.predict(X, groups=g)
 
 
-def tune(make, X, y, groups, rate, grid, **fixed):
-    """The grid point of lowest ``rate(prediction, rows)`` on a hold-out 30 % of the training sequences."""
-    fit_rows, val_rows = next(GroupShuffleSplit(1, test_size=0.3, random_state=0).split(X, y, groups))
+def tune(make, X, y, groups, subjects, rate, grid, **fixed):
+    """The grid point of lowest ``rate(prediction, rows)`` on the takes of 30 % of the training golfers.
+
+    Held-out golfers, not only held-out takes: the test golfers are new, and a
+    hold-out of takes by golfers seen in training rewards narrow kernels
+    (``docs/results.rst``, "Lag and jitter").
+    """
+    fit_rows, val_rows = next(GroupShuffleSplit(1, test_size=0.3, random_state=0).split(X, y, subjects))
     base = make()
     base.fit(X[fit_rows], y[fit_rows], **fit_groups(base, groups[fit_rows]))
     best = None
@@ -121,7 +131,7 @@ def tune(make, X, y, groups, rate, grid, **fixed):
 def run(split="correction", test_fraction=0.25, random_state=0, scale=1.0):
     data = load_paper_splits(scale=scale, random_state=random_state)[split]
     part = thin(data, test_fraction)
-    Xtr, ytr, ttr, gtr = part.X_train, part.y_train, part.tags_train, part.groups_train
+    Xtr, ytr, ttr, gtr, str_ = part.X_train, part.y_train, part.tags_train, part.groups_train, part.subject_train
     Xte, yte, tte, gte = part.X_test, part.y_test, part.tags_test, part.groups_test
     Ytr = np.column_stack([ytr, ttr])
     rs = random_state
@@ -141,24 +151,35 @@ def run(split="correction", test_fraction=0.25, random_state=0, scale=1.0):
 
     rfr = per_frame("RFR corrector", baselines.rfr_regressor(**forest_args(rs)), Xtr, ytr, "pose")
     tagger = per_frame("RFR tagger", baselines.rfr_tagger(**forest_args(rs)), Xtr, ttr, "tag")
+    # the control: the joint forest tries half of the features at a split (as RFR), rfr_tagger all
+    half = make_pipeline(SkeletonNormalizer(), RandomForestRegressor(max_features=0.5, **forest_args(rs)))
+    per_frame("RFR tagger, max_features=0.5", half, Xtr, ttr, "tag")
     for w in TAG_WEIGHTS:
         per_frame(f"joint (tag_weight={w})", joint_model(rs, tag_weight=w), Xtr, Ytr, "joint")
-    per_frame("joint + tag feature", joint_model(rs, tag_feature=True), Xtr, Ytr, "joint")
+    for w in JOINT_WEIGHTS:
+        per_frame(f"joint + tag feature (tag_weight={w})", joint_model(rs, tag_weight=w, tag_feature=True),
+                  Xtr, Ytr, "joint")
     weight = fitted["joint (tag_weight=balanced)"].tag_weight_
     log(f"balanced tag_weight = {weight:.3f}")
 
-    # smoother parameters, each model tuned alike on a hold-out of the training sequences
+    # smoother parameters, each model tuned alike on held-out training golfers
     msje = lambda pred, r: mean_sum_joint_error(ytr[r], pred[:, :60])
     rms = lambda pred, r: tag_rms_error(ttr[r], pred if pred.ndim == 1 else pred[:, 60])
     chosen = {
-        "RFRT corrector": tune(lambda: baselines.rfr_regressor(**forest_args(rs)), Xtr, ytr, gtr, msje, GRID),
-        "RFRT tagger": tune(lambda: baselines.rfr_tagger(**forest_args(rs)), Xtr, ttr, gtr, rms, GRID,
+        "RFRT corrector": tune(lambda: baselines.rfr_regressor(**forest_args(rs)), Xtr, ytr, gtr, str_, msje, GRID),
+        "RFRT tagger": tune(lambda: baselines.rfr_tagger(**forest_args(rs)), Xtr, ttr, gtr, str_, rms, GRID,
                             bounds=(0.0, 1.0)),
     }
-    for name, make in (("joint RFRT", lambda: joint_model(rs)),
-                       ("joint RFRT + tag feature", lambda: joint_model(rs, tag_feature=True))):
-        pair = tune(make, Xtr, Ytr, gtr, msje, GRID, tag_bandwidth=0.1)
-        chosen[name] = {**pair, **tune(make, Xtr, Ytr, gtr, rms, {"tag_bandwidth": TAG_BANDWIDTHS}, **pair)}
+    joint_names = {}
+    for w in JOINT_WEIGHTS:
+        for feature in (False, True):
+            name = f"joint{' + tag feature' if feature else ''} (tag_weight={w})"
+            make = lambda w=w, feature=feature: joint_model(rs, tag_weight=w, tag_feature=feature)
+            pair = tune(make, Xtr, Ytr, gtr, str_, msje, GRID, tag_bandwidth=0.1)
+            chosen[f"{name} RFRT"] = {
+                **pair, **tune(make, Xtr, Ytr, gtr, str_, rms, {"tag_bandwidth": TAG_BANDWIDTHS}, **pair)
+            }
+            joint_names[name] = f"{name} RFRT"
     log(f"chosen: {chosen}")
 
     def temporal(name, base, y, kind, params):
@@ -170,13 +191,13 @@ def run(split="correction", test_fraction=0.25, random_state=0, scale=1.0):
     paper = {"alpha": 0.5}
     temporal("RFRT corrector (paper h_D=0.01)", rfr, ytr, "pose", {**paper, "bandwidth": 0.01})
     temporal("RFRT tagger (paper h_Y=0.03)", tagger, ttr, "tag", {**paper, "bandwidth": 0.03, "bounds": (0.0, 1.0)})
-    temporal("joint RFRT (paper h_D, h_Y)", fitted["joint (tag_weight=balanced)"], Ytr, "joint",
-             {**paper, "bandwidth": 0.01, "tag_bandwidth": 0.03})
+    for w in JOINT_WEIGHTS:
+        temporal(f"joint RFRT (tag_weight={w}, paper h_D, h_Y)", fitted[f"joint (tag_weight={w})"], Ytr, "joint",
+                 {**paper, "bandwidth": 0.01, "tag_bandwidth": 0.03})
     temporal("RFRT corrector (tuned)", rfr, ytr, "pose", chosen["RFRT corrector"])
     temporal("RFRT tagger (tuned)", tagger, ttr, "tag", {**chosen["RFRT tagger"], "bounds": (0.0, 1.0)})
-    temporal("joint RFRT (tuned)", fitted["joint (tag_weight=balanced)"], Ytr, "joint", chosen["joint RFRT"])
-    temporal("joint RFRT + tag feature (tuned)", fitted["joint + tag feature"], Ytr, "joint",
-             chosen["joint RFRT + tag feature"])
+    for name, key in joint_names.items():
+        temporal(f"{name} RFRT (tuned)", fitted[name], Ytr, "joint", chosen[key])
     return {"split": split, "test_fraction": test_fraction, "scale": scale, "random_state": rs, "balanced_tag_weight": weight,
             "chosen": chosen, "rows": rows}
 

@@ -46,12 +46,14 @@ class PoseTagRegressor(OffsetForestRegressor):
     n_estimators : int, default=50
         Number of trees T.
     tag_weight : float or "balanced", default="balanced"
-        Factor on the tag column of the forest's target. ``"balanced"`` makes
-        the tag's variance equal to the sum of the offsets' variances over the
+        Factor on the tag column of the forest's target (offsets are in units
+        of :math:`\\lambda(ST)`, the tag in [0, 1]). ``"balanced"`` makes the
+        tag's variance equal to the sum of the offsets' variances over the
         training rows, so that the tag and the skeleton weigh alike in every
-        split; a small weight gives the offsets' forest with tags riding
-        along, a large one the tag forest with offsets riding along
-        (``docs/results.rst``, "One model for pose and tag").
+        split. A small weight gives the offsets' forest with the tags riding
+        along, a large one the tag forest with the offsets riding along; the
+        measured trade-off is in ``docs/results.rst``, "One model for pose
+        and tag".
     tag_feature : bool, default=False
         Condition the correction on the tag (the journal version of the
         paper): a first forest predicts the tag from H(ST), and the joint

@@ -77,8 +77,9 @@ def test_clone_and_params():
     assert not hasattr(clone(fitted), "forest_")
 
 
-def test_balanced_weight_equalises_the_variances(joint):
+def test_balanced_weight_equalises_the_variances():
     # the tag's variance after weighting is the summed variance of the offsets D (Eq. 3)
+    joint = PoseTagRegressor(n_estimators=2, tag_weight="balanced", random_state=0).fit(X, YT)
     offsets = (Y - X[:, :60]) / skeleton_scale(X)[:, None]
     assert joint.tag_weight_**2 * np.var(TAGS) == pytest.approx(np.sum(np.var(offsets, axis=0)), rel=1e-9)
 
