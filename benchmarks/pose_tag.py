@@ -22,8 +22,10 @@ sequence, positive = behind). Every smoother is tuned the same way, on a
 hold-out of 30 % of the training golfers (the forests fitted on the others' takes):
 ``bandwidth`` x ``alpha`` over the lag table's quick grid, by msJE for the
 corrector and the joint model, by tag RMS for the tagger; then the joint
-model's ``tag_bandwidth`` by tag RMS at its chosen pair. The smoothers of the
-table run on the forests fitted on all training sequences.
+model's ``tag_bandwidth`` by tag RMS at its chosen pair. The same models
+also run at one broad setting (``alpha`` 0.7, ``bandwidth`` 1, and
+``tag_bandwidth`` 1 for the joint ones), and at the paper's values. The
+smoothers of the table run on the forests fitted on all training sequences.
 
 Run time: about 6 min on the shared 2-core development machine (the correction
 split, a quarter of its test sequences). Prints a reStructuredText table
@@ -54,7 +56,7 @@ GRID = {"bandwidth": [0.03, 0.3, 1.0], "alpha": [0.3, 0.5, 0.9, 1.0]}
 TAG_BANDWIDTHS = [0.03, 0.1, 0.3, 1.0]
 TAG_WEIGHTS = [0.03, 0.1, 0.3, 1.0, "balanced", 10.0]
 # the joint models run in time (with and without the tag feature)
-JOINT_WEIGHTS = ["balanced", 0.1]
+JOINT_WEIGHTS = [PoseTagRegressor().tag_weight, "balanced"]
 MAX_LAG = 20  # as the lag table: a smoothed tag can trail by 10 frames
 
 
@@ -194,6 +196,12 @@ def run(split="correction", test_fraction=0.25, random_state=0, scale=1.0):
     for w in JOINT_WEIGHTS:
         temporal(f"joint RFRT (tag_weight={w}, paper h_D, h_Y)", fitted[f"joint (tag_weight={w})"], Ytr, "joint",
                  {**paper, "bandwidth": 0.01, "tag_bandwidth": 0.03})
+    # one broad setting for every model (the regime paper.py's grid search chose, docs/results.rst)
+    broad = {"alpha": 0.7, "bandwidth": 1.0}
+    temporal("RFRT corrector (broad)", rfr, ytr, "pose", broad)
+    temporal("RFRT tagger (broad)", tagger, ttr, "tag", {**broad, "bounds": (0.0, 1.0)})
+    for name in joint_names:
+        temporal(f"{name} RFRT (broad)", fitted[name], Ytr, "joint", {**broad, "tag_bandwidth": 1.0})
     temporal("RFRT corrector (tuned)", rfr, ytr, "pose", chosen["RFRT corrector"])
     temporal("RFRT tagger (tuned)", tagger, ttr, "tag", {**chosen["RFRT tagger"], "bounds": (0.0, 1.0)})
     for name, key in joint_names.items():

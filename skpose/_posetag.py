@@ -45,15 +45,17 @@ class PoseTagRegressor(OffsetForestRegressor):
     ----------
     n_estimators : int, default=50
         Number of trees T.
-    tag_weight : float or "balanced", default="balanced"
+    tag_weight : float or "balanced", default=0.3
         Factor on the tag column of the forest's target (offsets are in units
-        of :math:`\\lambda(ST)`, the tag in [0, 1]). ``"balanced"`` makes the
-        tag's variance equal to the sum of the offsets' variances over the
-        training rows, so that the tag and the skeleton weigh alike in every
-        split. A small weight gives the offsets' forest with the tags riding
-        along, a large one the tag forest with the offsets riding along; the
-        measured trade-off is in ``docs/results.rst``, "One model for pose
-        and tag".
+        of :math:`\\lambda(ST)`, the tag in [0, 1]). A small weight gives the
+        offsets' forest with the tags riding along, a large one the tag
+        forest with the offsets riding along. ``"balanced"`` makes the tag's
+        variance equal to the sum of the offsets' variances over the training
+        rows (a weight of about 1.4 on the generated golf swings), so that
+        both weigh alike in every split: the best tags, at 3-7 % more msJE
+        than RFR on the generated paper splits. The default 0.3 keeps the
+        msJE within 1 % of RFR's there with a tag RMS below the paper's tag
+        forest's (``docs/results.rst``, "One model for pose and tag").
     tag_feature : bool, default=False
         Condition the correction on the tag (the journal version of the
         paper): a first forest predicts the tag from H(ST), and the joint
@@ -119,7 +121,7 @@ include_confidence, sensor_features, target, n_jobs, random_state, verbose
         self,
         n_estimators=50,
         *,
-        tag_weight="balanced",
+        tag_weight=0.3,
         tag_feature=False,
         cv=3,
         criterion="squared_error",

@@ -106,7 +106,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         Box constraint on every output, e.g. ``(0, 1)`` for tags. A smoother
         with bounds is a tagger: skeleton targets (``3 J`` columns) are refused
         at fit with a message saying so.
-    tag_bandwidth : float, default=0.1
+    tag_bandwidth : float, default=1.0
         :math:`h_\\Upsilon` of the tag, for an ``estimator`` that predicts the
         skeleton and the tag together (:class:`PoseTagRegressor`; ignored
         otherwise). The joint density of each frame is the product of Eq. 5's
@@ -114,8 +114,10 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         (:math:`h_\\Upsilon`), and one energy is minimised over both: its
         temporal term weighs a tag step of :math:`h_\\Upsilon` as much as a
         joint step of :math:`\\lambda_i h`. The tag stays in [0, 1]. The
-        default is the best of the tuning grid on the generated correction set
-        (``benchmarks/pose_tag.py``); the paper's :math:`h_\\Upsilon` is 0.03.
+        default is what tuning on held-out golfers chose in most runs of
+        ``benchmarks/pose_tag.py`` (a broad tag kernel: the tag follows the
+        exemplars the skeleton's kernel selects); the paper's
+        :math:`h_\\Upsilon` for a tag forest alone is 0.03.
     mode : {"causal", "offline"}, default="causal"
         ``"offline"`` minimises the paper's sequence energy (zero-velocity
         prior, whatever ``prior`` says): with the future in view there is no
@@ -208,7 +210,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
     }
 
     def __init__(
-        self, estimator=None, *, alpha=0.5, bandwidth="auto", bounds=None, tag_bandwidth=0.1, mode="causal",
+        self, estimator=None, *, alpha=0.5, bandwidth="auto", bounds=None, tag_bandwidth=1.0, mode="causal",
         tol=1e-6, max_iter=200, bone_lengths="free", prior="paper", damping=0.5, n_jobs=None, verbose=0,
     ):
         self.estimator = estimator

@@ -97,7 +97,7 @@ def test_tag_feature_is_one_more_split_feature():
 def test_joint_model_beats_the_input_and_a_constant_tag():
     """Behaviour: on generated swings the skeleton improves on ST and the tag on its training mean."""
     train = make_swings(n_sequences=8, random_state=0)
-    test = make_swings(n_sequences=3, random_state=1)
+    test = make_swings(n_sequences=4, random_state=1)
     y = np.column_stack([train.y, train.tags])
     model = PoseTagRegressor(n_estimators=20, random_state=0).fit(train.X, y)
     pred = model.predict(test.X)
@@ -128,7 +128,8 @@ def test_numpy_and_compiled_minimisers_agree(joint_rfrt, monkeypatch, prior):
     compiled = model.predict(X, groups=G)
     monkeypatch.setenv("SKPOSE_DISABLE_NUMBA", "1")
     reference = model.predict(X, groups=G)
-    np.testing.assert_allclose(compiled, reference, rtol=0, atol=1e-8)
+    # the twins stop when a step is below tol * sigma; reassociated sums can stop them one step apart
+    np.testing.assert_allclose(compiled, reference, rtol=0, atol=1e-6)
 
 
 def test_tag_bandwidth_sets_the_tag_kernel(joint_rfrt):
