@@ -70,6 +70,20 @@ def leaf_mean(values, rows):
     return out
 
 
+# the kernel reads its bounds only when it has some: any 2-D float64 array will do
+_NO_BOUNDS = np.zeros((1, 1))
+
+
+def _per_frame(bound, n, d):
+    """A bound (scalar, per column (d,) or per frame and column (n, d)) as an (n, d) array."""
+    bound = np.asarray(bound, dtype=np.float64)
+    if bound.ndim == 2:
+        return np.ascontiguousarray(bound)
+    out = np.empty((n, d))
+    out[...] = bound
+    return out
+
+
 def minimize_frames(C, inv_s2, prior, alpha, bounds, tol, max_iter, *, starts, keep, merge, grid_step, grid_cap,
                     n_seeds):
     """Compiled twin of :func:`skpose._energy.minimize_frames` (same algorithm, per frame).
@@ -83,9 +97,10 @@ def minimize_frames(C, inv_s2, prior, alpha, bounds, tol, max_iter, *, starts, k
     out = np.empty((n, d))
     has_prior = prior is not None
     has_bounds = bounds is not None
-    # (low, high) scalars, per column (d,) or per frame and column (n, d)
-    lo = np.ascontiguousarray(np.broadcast_to(bounds[0] if has_bounds else 0.0, (n, d)), dtype=np.float64)
-    hi = np.ascontiguousarray(np.broadcast_to(bounds[1] if has_bounds else 0.0, (n, d)), dtype=np.float64)
+    if has_bounds:
+        lo, hi = _per_frame(bounds[0], n, d), _per_frame(bounds[1], n, d)
+    else:
+        lo = hi = _NO_BOUNDS
     _kernels().minimize(
         np.ascontiguousarray(C), np.ascontiguousarray(inv_s2, dtype=np.float64),
         np.ascontiguousarray(prior) if has_prior else np.zeros((n, d)), has_prior, float(alpha),
