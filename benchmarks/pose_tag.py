@@ -1,8 +1,9 @@
 """One model for pose and tag (issue 15): the joint forest against separate ones, per frame and in time.
 
-    python benchmarks/pose_tag.py                     # the correction split, a quarter of its test sequences
-    python benchmarks/pose_tag.py --split tagging     # the paper's tagging split instead
-    python benchmarks/pose_tag.py --test-fraction 1   # every test sequence
+    python benchmarks/pose_tag.py                       # both splits, a quarter of their test sequences
+    python benchmarks/pose_tag.py --split correction    # one split
+    python benchmarks/pose_tag.py --test-fraction 1     # every test sequence
+    python benchmarks/pose_tag.py --from-json results/pose_tag_correction.json results/pose_tag_tagging.json
 
 On ``skpose.datasets.load_paper_splits(random_state=0)`` (both of its parts
 have ground-truth skeletons and tags), with the paper's forest (random
@@ -210,34 +211,56 @@ def run(split="correction", test_fraction=0.25, random_state=0, scale=1.0):
             "chosen": chosen, "rows": rows}
 
 
-def table(result):
-    lines = [".. list-table:: One model for pose and tag", "   :header-rows: 1", "",
-             "   * - model", "     - msJE", "     - tag RMS", "     - tag lag (frames)"]
-    for name, r in result["rows"].items():
-        cells = [f"{r['msJE']:.4f}" if "msJE" in r else "",
-                 f"{r['tag RMS']:.4f}" if "tag RMS" in r else "",
-                 f"{r['tag lag']:+.2f}" if "tag lag" in r else ""]
-        lines.append(f"   * - {name}")
-        lines += [f"     - {c}" for c in cells]
+def table_rows(rows):
+    """(label, row of the skeleton, row of the tag): the two-forest lines join a corrector and a tagger."""
+    out = [("RFR + RFR tagger (two forests)", "RFR corrector", "RFR tagger"),
+           ("RFR + tag forest with max_features=0.5", "RFR corrector", "RFR tagger, max_features=0.5")]
+    out += [(name, name, name) for name in rows if name.startswith("joint") and "RFRT" not in name]
+    for setting in ("paper", "broad", "tuned"):
+        corrector = next(n for n in rows if n.startswith("RFRT corrector (" + setting))
+        tagger = next(n for n in rows if n.startswith("RFRT tagger (" + setting))
+        out.append((f"RFRT + RFRT tagger ({setting})", corrector, tagger))
+        out += [(n, n, n) for n in rows if n.startswith("joint") and "RFRT" in n and setting in n]
+    return out
+
+
+def table(results):
+    """A reStructuredText table, three columns (msJE, tag RMS, tag lag) per split."""
+    header = ["model"] + [f"{r['split']}: {c}" for r in results for c in ("msJE", "tag RMS", "tag lag")]
+    lines = [".. list-table:: One model for pose and tag", "   :header-rows: 1", ""]
+    lines += [f"   * - {header[0]}"] + [f"     - {h}" for h in header[1:]]
+    for label, pose, tag in table_rows(results[0]["rows"]):
+        cells = []
+        for r in results:
+            p, t = r["rows"][pose], r["rows"][tag]
+            cells += [f"{p['msJE']:.4f}", f"{t['tag RMS']:.4f}", f"{t['tag lag']:+.2f}"]
+        lines += [f"   * - {label}"] + [f"     - {c}" for c in cells]
     return "\n".join(lines)
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--split", choices=["correction", "tagging"], default="correction")
+    parser.add_argument("--split", choices=["correction", "tagging", "both"], default="both")
     parser.add_argument("--test-fraction", type=float, default=0.25)
     parser.add_argument("--random-state", type=int, default=0)
     parser.add_argument("--scale", type=float, default=1.0, help="data size relative to the paper's")
     parser.add_argument("--out", default="results")
+    parser.add_argument("--from-json", nargs="+", help="print the table of earlier runs' JSON files instead")
     args = parser.parse_args(argv)
-    start = time.perf_counter()
-    result = run(args.split, args.test_fraction, args.random_state, args.scale)
-    result["seconds"] = time.perf_counter() - start
+    if args.from_json:
+        print(table([json.loads(Path(f).read_text()) for f in args.from_json]))
+        return
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / f"pose_tag_{args.split}.json").write_text(json.dumps(result, indent=2, default=str))
-    print(table(result))
-    print(f"\n{result['seconds']:.0f} s", file=sys.stderr)
+    results = []
+    for split in ("correction", "tagging") if args.split == "both" else (args.split,):
+        start = time.perf_counter()
+        result = run(split, args.test_fraction, args.random_state, args.scale)
+        result["seconds"] = time.perf_counter() - start
+        (out / f"pose_tag_{split}.json").write_text(json.dumps(result, indent=2, default=str))
+        log(f"{split}: {result['seconds']:.0f} s")
+        results.append(result)
+    print(table(results))
 
 
 if __name__ == "__main__":

@@ -138,6 +138,11 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
                 "CascadeRegressor layers must be skpose offset estimators (OffsetForestRegressor, "
                 f"OffsetRegressor, NearestExemplarRegressor), got {type(base).__name__}."
             )
+        if getattr(type(base), "tag_index_", None) is not None:
+            raise TypeError(
+                f"CascadeRegressor layers pass on skeletons only, but {type(base).__name__} also predicts "
+                "a tag; its tag_feature=True conditions the correction on the tag in one model."
+            )
         return base
 
     @staticmethod

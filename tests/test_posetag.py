@@ -5,7 +5,7 @@ import pytest
 from sklearn.base import clone
 
 from helpers import toy_skeletons
-from skpose import OffsetForestRegressor, PoseTagRegressor, TemporalSmoother, skeleton_scale
+from skpose import CascadeRegressor, OffsetForestRegressor, PoseTagRegressor, TemporalSmoother, skeleton_scale
 from skpose.datasets import make_swings
 from skpose.metrics import mean_sum_joint_error, tag_rms_error
 
@@ -63,6 +63,8 @@ def test_bad_targets_are_refused_by_name():
     bad[0, 60] = np.nan
     with pytest.raises(ValueError, match="tag .* finite"):
         PoseTagRegressor(n_estimators=2).fit(X, bad)
+    with pytest.raises(TypeError, match="skeletons only.*tag_feature=True"):
+        CascadeRegressor(PoseTagRegressor(n_estimators=2)).fit(X, YT)
     with pytest.raises(ValueError, match="bounds=.*use bounds=None"):
         TemporalSmoother(PoseTagRegressor(n_estimators=2), bounds=(0, 1), bandwidth=0.3).fit(X, YT, groups=G)
 
