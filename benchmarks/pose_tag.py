@@ -28,8 +28,8 @@ also run at one broad setting (``alpha`` 0.7, ``bandwidth`` 1, and
 ``tag_bandwidth`` 1 for the joint ones), and at the paper's values. The
 smoothers of the table run on the forests fitted on all training sequences.
 
-Run time: about 6 min on the shared 2-core development machine (the correction
-split, a quarter of its test sequences). Prints a reStructuredText table
+Run time: 6.6 min for both splits (a quarter of their test sequences) on the
+shared 2-core development machine (3.6 min correction, 2.9 min tagging). Prints a reStructuredText table
 (``docs/results.rst``, "One model for pose and tag") and writes
 ``--out/pose_tag.json``.
 """
