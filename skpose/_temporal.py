@@ -117,7 +117,10 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         default is what tuning on held-out golfers chose in most runs of
         ``benchmarks/pose_tag.py`` (a broad tag kernel: the tag follows the
         exemplars the skeleton's kernel selects); the paper's
-        :math:`h_\\Upsilon` for a tag forest alone is 0.03.
+        :math:`h_\\Upsilon` for a tag forest alone is 0.03. ``score`` of such a
+        model is the RMS error over all outputs (joint coordinates and tag
+        together): give a search a scorer of your own (msJE of the joints,
+        RMS of the tag) to tune ``tag_bandwidth``.
     mode : {"causal", "offline"}, default="causal"
         ``"offline"`` minimises the paper's sequence energy (zero-velocity
         prior, whatever ``prior`` says): with the future in view there is no

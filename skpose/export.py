@@ -355,6 +355,11 @@ def to_onnx(model, *, candidates=False):
             meta.update(prior=model.prior, damping=model.damping)
         model, candidates = model.estimator_, True
     model = _unwrap(model)
+    if getattr(type(model), "tag_index_", None) is not None:
+        raise NotImplementedError(
+            f"to_onnx does not export {type(model).__name__} (its tag column and tag feature have no graph yet); "
+            "export a corrector and a tagger fitted separately."
+        )
     if not isinstance(model, (OffsetForestRegressor, CascadeRegressor, Pipeline)):
         raise TypeError(
             f"to_onnx exports OffsetForestRegressor, CascadeRegressor, a per-frame tagger Pipeline or a "

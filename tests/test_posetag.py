@@ -165,3 +165,15 @@ def test_auto_bandwidth_works_on_the_joint_model():
     model = TemporalSmoother(PoseTagRegressor(n_estimators=5, random_state=0)).fit(X, YT, groups=G)
     assert model.bandwidth_ > 0 and 0 < model.alpha_ <= 1
     assert model.predict(X, groups=G).shape == (len(X), 61)
+
+
+def test_persistence_and_export(joint_rfrt):
+    import pickle
+
+    out = joint_rfrt.predict(X, groups=G)
+    np.testing.assert_array_equal(pickle.loads(pickle.dumps(joint_rfrt)).predict(X, groups=G), out)
+    pytest.importorskip("onnx")
+    from skpose.export import to_onnx
+
+    with pytest.raises(NotImplementedError, match="does not export PoseTagRegressor"):
+        to_onnx(joint_rfrt)
