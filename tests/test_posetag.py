@@ -177,3 +177,25 @@ def test_persistence_and_export(joint_rfrt):
 
     with pytest.raises(NotImplementedError, match="does not export PoseTagRegressor"):
         to_onnx(joint_rfrt)
+
+
+@pytest.mark.parametrize("backend", ["numpy", "compiled"])
+def test_bounds_per_column_and_per_frame_equal_scalar_bounds(backend):
+    """The joint model's (n, d) bounds are the scalar box of a tagger when every entry is the same."""
+    if backend == "compiled":
+        pytest.importorskip("numba")
+    from skpose._energy import minimize_frames
+
+    rng = np.random.default_rng(0)
+    C = rng.uniform(-0.2, 1.2, size=(6, 7, 3))
+    prior = rng.uniform(0, 1, size=(6, 3))
+    inv_s2 = np.full(6, 1 / 0.05**2)
+    scalar = minimize_frames(C, inv_s2, prior, 0.5, (0.0, 1.0), backend=backend)
+    for bounds in ((np.zeros(3), np.ones(3)), (np.zeros((6, 3)), np.ones((6, 3)))):
+        np.testing.assert_array_equal(minimize_frames(C, inv_s2, prior, 0.5, bounds, backend=backend), scalar)
+    # a column with infinite bounds is free: candidates beyond 1 pull it there, the others stay boxed
+    C[:, :, 0] += 2.0
+    prior[:, 0] += 2.0
+    free = minimize_frames(C, inv_s2, prior, 0.5, (np.array([-np.inf, 0, 0]), np.array([np.inf, 1, 1])),
+                           backend=backend)
+    assert free[:, 0].min() > 1 and free[:, 1:].min() >= 0 and free[:, 1:].max() <= 1
