@@ -203,7 +203,7 @@ include_confidence, sensor_features, target, n_jobs, random_state, verbose
         return make_forest(self.ensemble, **{k: getattr(self, k) for k in _FOREST_PARAMS})
 
     def _training_features(self, batch, D):
-        features = self._features_of_H(batch)
+        features = self._normalised_features(batch)
         self.tagger_ = None
         if not self.tag_feature:
             return features
@@ -214,11 +214,11 @@ include_confidence, sensor_features, target, n_jobs, random_state, verbose
         self.tagger_ = self._tagger_forest().fit(features, tag)
         return np.column_stack([features, oof])
 
-    def _features_of_H(self, batch):
+    def _normalised_features(self, batch):
         return super()._features(batch)
 
     def _features(self, batch):
-        features = self._features_of_H(batch)
+        features = self._normalised_features(batch)
         if getattr(self, "tagger_", None) is None:
             return features
         return np.column_stack([features, self.tagger_.predict(features)])
