@@ -11,7 +11,7 @@ velocity with the ground truth's; positive means behind).
 
 Both priors of ``TemporalSmoother`` are tuned the same way (a grid over h and
 alpha, alpha = 1 included so that the per-frame model is reachable, on a
-hold-out split of the training sequences; the motion prior also over its
+hold-out split of the training golfers; the motion prior also over its
 damping). The One Euro and Holt filters learn nothing; their parameters are
 tuned on the training sequences by msJE. Filters smooth skeletons, so the tag
 table has none.
@@ -80,8 +80,8 @@ def _tune_filter(make, grid, X, y, groups):
     return min(scores, key=lambda s: s[0])[1]
 
 
-def _tuned_smoother(tune, make_base, base, X, y, groups, grid, bounds=None):
-    params, _, seconds = tune(make_base, X, y, groups, grid, bounds=bounds)
+def _tuned_smoother(tune, make_base, base, X, y, groups, grid, subjects, bounds=None):
+    params, _, seconds = tune(make_base, X, y, groups, grid, subjects=subjects, bounds=bounds)
     return TemporalSmoother(FrozenEstimator(base), bounds=bounds, **params), params, seconds
 
 
@@ -103,7 +103,7 @@ def skeleton_table(data, cfg, log, tune, models=None, preds=None):
     row("RFR", preds.get("RFR", models["RFR"].predict(Xte)))
     for prior, grid in _grids(cfg["quick"]).items():
         label = "paper prior" if prior == "paper" else "motion prior"
-        model, params, seconds = _tuned_smoother(tune, forest, models["RFR"], Xtr, ytr, gtr, grid)
+        model, params, seconds = _tuned_smoother(tune, forest, models["RFR"], Xtr, ytr, gtr, grid, c.subject_train)
         chosen[f"RFRT ({label})"] = params
         log(f"lag       RFRT ({label}): chose {params} ({seconds:.0f} s)")
         row(f"RFRT ({label})", model.fit(Xtr, ytr, groups=gtr).predict(Xte, groups=gte))
@@ -137,7 +137,7 @@ def tag_table(data, cfg, log, tune, preds=None):
         preds["K-SYS"] = baselines.ksys_tagger().fit(Xtr, ytr).predict(Xte)
     if "KNNS" not in preds:
         knns, params, _ = _tuned_smoother(tune, baselines.knn_tagger, baselines.knn_tagger().fit(Xtr, ytr), Xtr, ytr,
-                                          gtr, QUICK_GRID if cfg["quick"] else GRID, bounds=(0.0, 1.0))
+                                          gtr, QUICK_GRID if cfg["quick"] else GRID, t.subject_train, bounds=(0.0, 1.0))
         chosen["KNNS"] = params
         preds["KNNS"] = knns.fit(Xtr, ytr, groups=gtr).predict(Xte, groups=gte)
     for name in ("K-SYS", "KNNS"):
@@ -145,7 +145,8 @@ def tag_table(data, cfg, log, tune, preds=None):
     row("RFR", rfr.predict(Xte))
     for prior, grid in _grids(cfg["quick"]).items():
         label = "paper prior" if prior == "paper" else "motion prior"
-        model, params, seconds = _tuned_smoother(tune, make, rfr, Xtr, ytr, gtr, grid, bounds=(0.0, 1.0))
+        model, params, seconds = _tuned_smoother(tune, make, rfr, Xtr, ytr, gtr, grid, t.subject_train,
+                                                 bounds=(0.0, 1.0))
         chosen[f"RFRT ({label})"] = params
         log(f"lag       tags RFRT ({label}): chose {params} ({seconds:.0f} s)")
         row(f"RFRT ({label})", model.fit(Xtr, ytr, groups=gtr).predict(Xte, groups=gte))

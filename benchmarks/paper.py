@@ -19,8 +19,9 @@ each step's share of the runs above, kept in ``STEP_SHARE``), and the real time
 of every fit.
 
 The smoother's bandwidth h and weight alpha are chosen as in the paper: by
-grid search on a hold-out validation split of the training sequences (the
-forest is fitted once on the rest and frozen, ``sklearn.frozen.FrozenEstimator``).
+grid search on a hold-out validation split of the training sequences, here
+whole training golfers, since the test golfers are new people (the forest is
+fitted once on the other golfers and frozen, ``sklearn.frozen.FrozenEstimator``).
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from pathlib import Path
 import numpy as np
 import sklearn
 from sklearn.frozen import FrozenEstimator
-from sklearn.model_selection import GridSearchCV, GroupShuffleSplit, PredefinedSplit
+from sklearn.model_selection import GridSearchCV, GroupKFold, GroupShuffleSplit, PredefinedSplit
 
 import skpose
 from skpose import (
@@ -75,9 +76,10 @@ PAPER = {
 
 # "auto" is not in the grids: with a frozen base it would measure the residual on
 # the base's own training rows; it is evaluated on its own (cross-fitted) instead.
-SKELETON_GRID = {"bandwidth": [0.01, 0.03, 0.1, 0.3, 0.5, 1.0, 2.0], "alpha": [0.3, 0.5, 0.7]}
-TAG_GRID = {"bandwidth": [0.01, 0.03, 0.1, 0.3, 1.0], "alpha": [0.3, 0.5, 0.7, 0.9]}
-QUICK_GRID = {"bandwidth": [0.03, 0.3, 1.0], "alpha": [0.3, 0.5]}
+# alpha = 1 (no temporal term) keeps the per-frame model within reach of every search
+SKELETON_GRID = {"bandwidth": [0.01, 0.03, 0.1, 0.3, 0.5, 1.0, 2.0], "alpha": [0.3, 0.5, 0.7, 1.0]}
+TAG_GRID = {"bandwidth": [0.01, 0.03, 0.1, 0.3, 1.0], "alpha": [0.3, 0.5, 0.7, 0.9, 1.0]}
+QUICK_GRID = {"bandwidth": [0.03, 0.3, 1.0], "alpha": [0.3, 0.5, 1.0]}
 
 
 # Share of the run time of each step, measured by the runs quoted in the module
@@ -182,6 +184,12 @@ def _subsample_sequences(X, y, groups, max_rows, random_state):
     return X[mask], y[mask], groups[mask]
 
 
+def _subjects_of(groups, part):
+    """The person of each row of a subsample of ``part``'s training sequences."""
+    person = dict(zip(part.groups_train, part.subject_train))
+    return np.array([person[g] for g in groups])
+
+
 def _takes_groups(method):
     return "groups" in inspect.signature(method).parameters
 
@@ -194,29 +202,42 @@ def _predict(model, X, groups):
     return model.predict(X, groups=groups) if _takes_groups(model.predict) else model.predict(X)
 
 
-def tune_smoother(make_base, X, y, groups, grid, *, bounds=None, random_state=0, fraction=0.3):
-    """Grid search of (bandwidth, alpha) on a hold-out split of the training sequences.
+def tune_smoother(make_base, X, y, groups, grid, *, subjects=None, bounds=None, random_state=0, fraction=0.3,
+                  n_folds=3):
+    """Grid search of (bandwidth, alpha) on held-out training sequences, the base model frozen.
 
-    The base model is fitted once on the other sequences and frozen; every grid
-    point only re-runs the smoother on the validation sequences. Returns the
-    chosen parameters, the grid's scores and the seconds it took.
+    With ``subjects`` (one person id per row) the validation sequences are
+    whole people, as the test set's are, over ``n_folds`` folds by person: for
+    each fold the base model is fitted once on the other people and frozen,
+    and every grid point only re-runs the smoother on the held-out people; the
+    grid point of best mean score wins. Held-out takes of people the base model
+    was trained on favour a sharper density that does not carry over to new
+    people (the acceptance test's forest: h = 0.3 on held-out takes, h = 1 on
+    held-out golfers), and one split of a few golfers is too noisy to choose
+    by. Without ``subjects``, one hold-out split of ``fraction`` of the
+    sequences. Returns the chosen parameters, the grid's scores and the
+    seconds it took.
     """
     start = time.perf_counter()
-    split = GroupShuffleSplit(n_splits=1, test_size=fraction, random_state=random_state)
-    fit_rows, val_rows = next(split.split(X, y, groups))
-    base = make_base()
-    base.fit(X[fit_rows], y[fit_rows], **_fit_kwargs(base, groups[fit_rows]))
-    fold = np.full(len(X), -1)
-    fold[val_rows] = 0
-    with sklearn.config_context(enable_metadata_routing=True):
-        search = GridSearchCV(
-            TemporalSmoother(FrozenEstimator(base), bounds=bounds), grid, cv=PredefinedSplit(fold), refit=False
-        ).fit(X, y, groups=groups)
-    params = search.best_params_
-    table = [
-        {"bandwidth": p["bandwidth"], "alpha": p["alpha"], "score": float(s)}
-        for p, s in zip(search.cv_results_["params"], search.cv_results_["mean_test_score"])
-    ]
+    if subjects is None:
+        splits = GroupShuffleSplit(n_splits=1, test_size=fraction, random_state=random_state).split(X, y, groups)
+    else:
+        splits = GroupKFold(n_splits=min(n_folds, len(np.unique(subjects)))).split(X, y, subjects)
+    scores, params_list = [], None
+    for fit_rows, val_rows in splits:
+        base = make_base()
+        base.fit(X[fit_rows], y[fit_rows], **_fit_kwargs(base, groups[fit_rows]))
+        fold = np.full(len(X), -1)
+        fold[val_rows] = 0
+        with sklearn.config_context(enable_metadata_routing=True):
+            search = GridSearchCV(
+                TemporalSmoother(FrozenEstimator(base), bounds=bounds), grid, cv=PredefinedSplit(fold), refit=False
+            ).fit(X, y, groups=groups)
+        params_list = search.cv_results_["params"]
+        scores.append(search.cv_results_["mean_test_score"])
+    mean = np.mean(scores, axis=0)
+    params = params_list[int(np.argmax(mean))]
+    table = [{**p, "score": float(v)} for p, v in zip(params_list, mean)]
     return params, table, time.perf_counter() - start
 
 
@@ -305,12 +326,12 @@ def skeleton_experiments(data, cfg, log):
     rfrc = run("RFRC", paper_cascade())
     rfrc_oof = run("RFRC (out-of-fold)", oof_cascade())
 
-    log("skeleton  tuning h_D and alpha on a hold-out split of the training sequences ...")
+    log("skeleton  tuning h_D and alpha on a hold-out split of the training golfers ...")
     tuned = {}
     makers = (("RFRT", forest), ("RFRCT", paper_cascade), ("RFRCT (out-of-fold)", oof_cascade))
     for name, make in makers[:1] if cfg["quick"] else makers:
-        params, table, seconds = tune_smoother(make, Xtr, ytr, gtr, cfg["skeleton_grid"], random_state=rs,
-                                               fraction=cfg["validation_fraction"])
+        params, table, seconds = tune_smoother(make, Xtr, ytr, gtr, cfg["skeleton_grid"], subjects=c.subject_train,
+                                               random_state=rs, fraction=cfg["validation_fraction"])
         tuned[name] = {"chosen": params, "grid": table, "tuning_s": seconds}
         log(f"skeleton  {name}: chose bandwidth={params['bandwidth']}, alpha={params['alpha']} ({seconds:.1f}s)")
     for name, _ in makers:  # quick mode: the RFRT choice serves the cascades too
@@ -330,7 +351,8 @@ def skeleton_experiments(data, cfg, log):
         tuned["SVRT (SVR + temporal)"] = {"chosen": tuned["RFRT"]["chosen"], "grid": "same as RFRT (--quick)"}
     else:
         params, table, seconds = tune_smoother(lambda: baselines.svr_regressor(n_jobs=nj), *svr_train,
-                                               cfg["skeleton_grid"], random_state=rs,
+                                               cfg["skeleton_grid"], subjects=_subjects_of(svr_train[2], c),
+                                               random_state=rs,
                                                fraction=cfg["validation_fraction"])
         tuned["SVRT (SVR + temporal)"] = {"chosen": params, "grid": table, "tuning_s": seconds}
     params = tuned["SVRT (SVR + temporal)"]["chosen"]
@@ -428,14 +450,15 @@ def tag_experiments(data, cfg, log):
     run("K-SYS", baselines.ksys_tagger())
     knn = baselines.knn_tagger()
     params, _, seconds = tune_smoother(lambda: baselines.knn_tagger(), Xtr, ytr, gtr, cfg["tag_grid"],
-                                       bounds=(0.0, 1.0), random_state=rs, fraction=cfg["validation_fraction"])
+                                       subjects=t.subject_train, bounds=(0.0, 1.0), random_state=rs, fraction=cfg["validation_fraction"])
     run("KNNS", TemporalSmoother(knn, bounds=(0.0, 1.0), **params), tuning_s=seconds)
     run("GPR", baselines.gpr_tagger(random_state=rs), _subsample_sequences(Xtr, ytr, gtr, cfg["gpr_max_train"], rs))
     run("SVR", baselines.svr_tagger())
     run("LR", baselines.lr_tagger())
     rfr = run("RFR", rfr_tag())
-    log("tags      tuning h_tag and alpha on a hold-out split of the training sequences ...")
-    params, table, seconds = tune_smoother(rfr_tag, Xtr, ytr, gtr, cfg["tag_grid"], bounds=(0.0, 1.0),
+    log("tags      tuning h_tag and alpha on a hold-out split of the training golfers ...")
+    params, table, seconds = tune_smoother(rfr_tag, Xtr, ytr, gtr, cfg["tag_grid"], subjects=t.subject_train,
+                                           bounds=(0.0, 1.0),
                                            random_state=rs, fraction=cfg["validation_fraction"])
     log(f"tags      RFRT: chose bandwidth={params['bandwidth']}, alpha={params['alpha']} ({seconds:.1f}s)")
     run("RFRT", TemporalSmoother(FrozenEstimator(rfr), bounds=(0.0, 1.0), **params), tuning_s=seconds)
@@ -496,7 +519,7 @@ def throw_experiment(cfg, log):
     t = load_paper_splits(scale=cfg["throw_scale"], action="throw", random_state=rs).tagging
     forest = lambda: baselines.rfr_tagger(cfg["n_estimators"], cfg["min_samples_leaf"], random_state=rs, **PAPER_FOREST)
     params, _, _ = tune_smoother(forest, t.X_train, t.tags_train, t.groups_train, cfg["tag_grid"],
-                                 bounds=(0.0, 1.0), random_state=rs, fraction=cfg["validation_fraction"])
+                                 subjects=t.subject_train, bounds=(0.0, 1.0), random_state=rs, fraction=cfg["validation_fraction"])
     rfrt = TemporalSmoother(forest(), bounds=(0.0, 1.0), **params).fit(t.X_train, t.tags_train, groups=t.groups_train)
     ksys = baselines.ksys_tagger().fit(t.X_train, t.tags_train)
     rfr = forest().fit(t.X_train, t.tags_train)
