@@ -6,8 +6,8 @@
 Every model runs with ``n_jobs=1`` and BLAS limited to one thread. Streaming
 latency is ``stream().update(frame)`` for the smoothers and ``predict`` of a
 single frame for the per-frame models, after a warm-up, over consecutive
-frames of test sequences. scikit-learn's own ``RandomForestRegressor.predict``
-of the very same forest is measured in the same run as the reference, batch
+frames of test sequences. scikit-learn's own ``predict`` of the very same
+forest (extra-trees on bootstrap samples, the default) is measured in the same run as the reference, batch
 against batch in turns.
 
 Start-up is measured in new processes, as an application starts: ``import
@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 import sklearn
-from sklearn.ensemble import RandomForestRegressor
+from sklearn.base import clone
 from threadpoolctl import threadpool_limits
 
 import skpose
@@ -249,7 +249,8 @@ def run(quick=False, random_state=0, trees=(10, 20, 30, 50)):
         t0 = time.perf_counter()
         rfr.fit(c.X_train, c.y_train)
         fit_ours = time.perf_counter() - t0
-        plain = RandomForestRegressor(T, min_samples_leaf=5, max_features=0.5, random_state=random_state, n_jobs=1)
+        # the same scikit-learn forest (ensemble, parameters) on the same features and offsets, unwrapped
+        plain = clone(rfr.forest_)
         t0 = time.perf_counter()
         plain.fit(F_train, D)
         fit_plain = time.perf_counter() - t0
@@ -304,11 +305,12 @@ def run(quick=False, random_state=0, trees=(10, 20, 30, 50)):
             log(f"cold start (RFRCT-{T}): numba {cs['with_numba_s']['wall']:.2f} s wall, "
                 f"{cs['with_numba_s']['cpu']:.2f} s CPU; without {cs['without_numba_s']['wall']:.2f} s, "
                 f"{cs['without_numba_s']['cpu']:.2f} s; ratio {cs['ratio']['wall']:.2f} wall, {cs['ratio']['cpu']:.2f} CPU")
-            out["fit_s"] = {"OffsetForestRegressor": fit_ours, "RandomForestRegressor": fit_plain}
+            out["plain_forest"] = type(plain).__name__
+            out["fit_s"] = {"OffsetForestRegressor": fit_ours, "plain forest": fit_plain}
             out["fit_ratio"] = fit_ours / fit_plain
             out["pickle_bytes"] = {"OffsetForestRegressor": len(pickle.dumps(rfr)),
-                                   "RandomForestRegressor": len(pickle.dumps(plain))}
-            out["size_ratio"] = out["pickle_bytes"]["OffsetForestRegressor"] / out["pickle_bytes"]["RandomForestRegressor"]
+                                   "plain forest": len(pickle.dumps(plain))}
+            out["size_ratio"] = out["pickle_bytes"]["OffsetForestRegressor"] / out["pickle_bytes"]["plain forest"]
     out["import"] = out_import
     out["config"] = {
         "quick": quick, "trees": list(trees), "stream_frames": n_frames, "batch_frames": int(len(c.X_test)),
@@ -376,9 +378,10 @@ def markdown(r):
         for name, f in r["model_files_RFRCT"].items():
             lines.append(f"| {name} | {f['bytes'] / 1e6:.1f} | {f['save_s']:.2f} | {f['load_s']:.2f} | {f['identical']} |")
     if "fit_ratio" in r:
-        lines += ["", f"Fit: OffsetForestRegressor {r['fit_s']['OffsetForestRegressor']:.2f} s vs RandomForestRegressor "
-                  f"{r['fit_s']['RandomForestRegressor']:.2f} s (ratio {r['fit_ratio']:.2f}). Pickle: "
-                  f"{r['pickle_bytes']['OffsetForestRegressor']:,} vs {r['pickle_bytes']['RandomForestRegressor']:,} bytes "
+        plain = r.get("plain_forest", "the plain forest")
+        lines += ["", f"Fit: OffsetForestRegressor {r['fit_s']['OffsetForestRegressor']:.2f} s vs {plain} (same "
+                  f"parameters, features and offsets) {r['fit_s']['plain forest']:.2f} s (ratio {r['fit_ratio']:.2f}). "
+                  f"Pickle: {r['pickle_bytes']['OffsetForestRegressor']:,} vs {r['pickle_bytes']['plain forest']:,} bytes "
                   f"(ratio {r['size_ratio']:.2f})."]
     if r["targets"]:
         lines += ["", "## Targets", "", "| target | met |", "|---|---|"]
