@@ -140,6 +140,11 @@ def rfr_tagger(
     Spearman correlation with time 0.79 against 0.86, ``benchmarks/real_golf.py``;
     ``docs/results.rst``, "Ensemble"), and the tags of real recordings are
     what the tagger is for. ``bootstrap=None`` keeps the forest's own default.
+    Every split tries all the features (scikit-learn's default for
+    regression): trying half of them, as :class:`~skpose.OffsetForestRegressor`
+    does, lowers the tag RMS of the generated tagging split (0.335 to 0.315,
+    ``benchmarks/pose_tag.py``) but drops the real swings' median Spearman
+    correlation from 0.86 to 0.46.
     """
     if ensemble not in ("random-forest", "extra-trees"):
         raise ValueError(f"ensemble must be 'random-forest' or 'extra-trees', got {ensemble!r}.")
