@@ -136,8 +136,8 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         the stream does the same), walking the tree from the root and keeping
         each bone's direction (:mod:`skpose._bones`); the offline mode
         projects onto the whole sequence's mean lengths. Skeleton outputs
-        only. On held-out generated sequences it changes the msJE by -4 to
-        +1.6 % depending on the tracker and bandwidth (off by default since
+        only. On held-out generated sequences it changes the msJE by -0.9 to
+        +1.5 % depending on the tracker and bandwidth (off by default since
         it can cost accuracy; see the simulator documentation); it cuts the
         output's bone-length CV about threefold.
     prior : {"paper", "velocity"}, default="paper"
