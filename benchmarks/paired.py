@@ -12,7 +12,9 @@ frame), keeping only the 12 limb joints; the same motion as a 30 Hz tracker
 ±5 s (and a rate off by up to ±200 ppm), starting and stopping up to 1 s
 inside the mocap. :func:`skpose.datasets.pair_recordings` must find the
 clock and the frame. Reported: the offset error (tracker frames), the
-rotation error (degrees), and the msJE over the 12 joints, on held-out
+rotation error (degrees) beside its floor (the same fit between the exact
+truth and the tracker, both in sensor space: the tracker's own rotation-like
+bias), and the msJE over the 12 joints, on held-out
 sessions with exact ground truth, of an ``OffsetForestRegressor`` trained
 on the paired data vs on the exact pairs (same rows, same 12 joints). Then
 the cost of ground truth with gaps: the legs' ground truth removed from half
@@ -41,7 +43,7 @@ import numpy as np
 
 from skpose import KINECT20, OffsetForestRegressor
 from skpose.datasets import Camera, make_swings, pair_recordings, simulate_kinect
-from skpose.datasets._rigid import rotation_angle
+from skpose.datasets._rigid import robust_rigid_fit, rotation_angle
 from skpose.datasets._trackers import check_tracker
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -103,6 +105,18 @@ def msje_on(y_true, y_pred, joints):
     return float(d.sum(axis=1).mean())
 
 
+def rotation_floor(s):
+    """The rotation the same robust fit finds between the exact truth and the tracker, both in sensor space.
+
+    The true rotation is the identity here, with a perfect clock and perfect
+    correspondences: what is left is the tracker's own rotation-like bias, a
+    floor for any registration that sees only the tracker's output.
+    """
+    limbs = lambda rows: rows[:, :60].reshape(-1, 20, 3)[:, LIMB_IDX]  # noqa: E731
+    fit = robust_rigid_fit(limbs(s["y"]), limbs(s["X"]), weights=s["X"][:, 60:][:, LIMB_IDX])
+    return rotation_angle(fit.rotation)
+
+
 def run_profile(profile, trials, takes, seeds_test, trees, fit_models):
     rows, pairs = [], []
     t0 = time.perf_counter()
@@ -114,6 +128,7 @@ def run_profile(profile, trials, takes, seeds_test, trees, fit_models):
             "offset_error_frames": abs(rep.offset - s["offset"]) * TRACKER_RATE,
             "rate_error_ppm": abs(rep.rate - s["rate"]) * 1e6,
             "rotation_error_deg": rotation_angle(rep.rotation @ s["R"].T),
+            "rotation_floor_deg": rotation_floor(s),
             "confidence": rep.confidence, "margin": rep.margin,
             "y_error_cm": float(np.nanmean(np.linalg.norm((y - exact_y).reshape(-1, 20, 3)[:, LIMB_IDX], axis=2))) * 100,
             "good": float(good.mean()),
@@ -122,6 +137,7 @@ def run_profile(profile, trials, takes, seeds_test, trees, fit_models):
     elapsed = time.perf_counter() - t0
     off = np.array([r["offset_error_frames"] for r in rows])
     rot = np.array([r["rotation_error_deg"] for r in rows])
+    floor = np.array([r["rotation_floor_deg"] for r in rows])
     out = {
         "profile": profile.name,
         "depth_bias": profile.depth_bias,
@@ -134,6 +150,8 @@ def run_profile(profile, trials, takes, seeds_test, trees, fit_models):
         "rotation_within_1_deg": float(np.mean(rot <= 1.0)),
         "rotation_error_deg_median": float(np.median(rot)),
         "rotation_error_deg_max": float(rot.max()),
+        "rotation_floor_within_1_deg": float(np.mean(floor <= 1.0)),
+        "rotation_floor_deg_median": float(np.median(floor)),
         "y_error_cm_median": float(np.median([r["y_error_cm"] for r in rows])),
         "per_trial": rows,
     }
@@ -243,14 +261,15 @@ def markdown(res):
     lines = ["# Pairing a tracker with motion capture (benchmarks/paired.py)", ""]
     lines.append(f"Command: `{res['command']}`")
     lines.append("")
-    lines.append("| profile | trials | offset ≤ 1 frame | rotation ≤ 1° | median rot. err. | msJE exact | "
-                 "msJE paired | paired vs exact | legs gap cost |")  # fmt: skip
-    lines.append("|---|---|---|---|---|---|---|---|---|")
+    lines.append("| profile | trials | offset ≤ 1 frame | rotation ≤ 1° | median rot. err. | floor ≤ 1° | "
+                 "median floor | msJE exact | msJE paired | paired vs exact | legs gap cost |")  # fmt: skip
+    lines.append("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in res["generated"]:
         lines.append(
             f"| {r['profile']} (depth_bias {'on' if r['depth_bias'] else 'off'}) | {r['trials']} | "
             f"{r['offset_within_1_frame']:.0%} | {r['rotation_within_1_deg']:.0%} | "
-            f"{r['rotation_error_deg_median']:.2f}° | {r.get('msje_exact_12_joints', float('nan')):.3f} | "
+            f"{r['rotation_error_deg_median']:.2f}° | {r['rotation_floor_within_1_deg']:.0%} | "
+            f"{r['rotation_floor_deg_median']:.2f}° | {r.get('msje_exact_12_joints', float('nan')):.3f} | "
             f"{r.get('msje_paired_12_joints', float('nan')):.3f} | {r.get('paired_vs_exact', float('nan')):+.1%} | "
             f"{r.get('legs_gap_cost', float('nan')):+.1%} |"
         )

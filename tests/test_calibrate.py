@@ -89,7 +89,7 @@ def test_tracked_frames_alone_give_the_median_output_lengths_and_predictions_hav
     truth = PersonCalibration(frozen, bone_lengths="ground-truth").fit(person, Y[G == 4])
     np.testing.assert_allclose(truth.bone_lengths_, np.median(_lengths(Y[G == 4]), axis=0))
     assert np.any(truth.offset_ != 0.0)  # paired: the offset as well
-    # paired with the default: the offset alone, as before
+    # bone_lengths="free" with paired frames: the offset alone
     assert PersonCalibration(frozen, bone_lengths="free").fit(person, Y[G == 4]).bone_lengths_ is None
 
 
