@@ -256,11 +256,12 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         # a sequence model's calibration output follows the takes given to fit, not one long sequence
         takes = {"groups": fit_params["groups"]} if "groups" in fit_params and _takes_groups(self.estimator_) else {}
         pred = np.asarray(self.estimator_.predict(X, **takes), dtype=np.float64)
+        scale = self._scale(X)[:, None]
         if y is None:
             self.offset_ = np.zeros(sk.n_position_columns)
         else:
             # ground truth with gaps: a coordinate never known gets 0
-            self.offset_ = known_mean((y - pred) / self._scale(X)[:, None])
+            self.offset_ = known_mean((y - pred) / scale)
         shape = (len(X), sk.n_joints, 3)
         if source == "free":
             self.bone_lengths_ = None
@@ -268,7 +269,7 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
             self.bone_lengths_ = _median_lengths(X[:, : sk.n_position_columns].reshape(shape), tracked, sk)
         elif source == "corrected":
             # the offset is part of what predict outputs, so its lengths are measured with it
-            out = pred + self._scale(X)[:, None] * self.offset_
+            out = pred + scale * self.offset_
             self.bone_lengths_ = _median_lengths(out.reshape(shape), tracked, sk)
         else:
             # the ground truth knows a joint whether or not the tracker tracked it

@@ -12,6 +12,7 @@ from ._candidates import Candidates
 from ._folds import out_of_fold_predict, sequence_cv
 from ._forest import default_estimator
 from ._offset import _BaseOffsetRegressor
+from ._posetag import predicts_tag
 from ._state import DerivedStateMixin
 from ._targets import SkeletonTargetTagsMixin
 from ._validation import check_fitted, check_groups, validate_skeleton_data
@@ -138,7 +139,7 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
                 "CascadeRegressor layers must be skpose offset estimators (OffsetForestRegressor, "
                 f"OffsetRegressor, NearestExemplarRegressor), got {type(base).__name__}."
             )
-        if getattr(type(base), "tag_index_", None) is not None:
+        if predicts_tag(base):
             raise TypeError(
                 f"CascadeRegressor layers pass on skeletons only, but {type(base).__name__} also predicts "
                 "a tag; its tag_feature=True conditions the correction on the tag in one model."

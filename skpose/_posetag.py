@@ -16,12 +16,22 @@ from numbers import Integral, Real
 import numpy as np
 from sklearn.utils._param_validation import Interval, StrOptions
 
+from ._candidates import _unwrap
 from ._docs import fill_doc
 from ._folds import out_of_fold_predict, sequence_cv
 from ._forest import _FOREST_PARAMS, OffsetForestRegressor, make_forest
 from ._validation import check_groups
 
-__all__ = ["PoseTagRegressor"]
+__all__ = ["PoseTagRegressor", "predicts_tag"]
+
+
+def predicts_tag(estimator):
+    """Whether ``estimator`` (seen through ``FrozenEstimator``) predicts the skeleton and a tag together.
+
+    Such a model says where its tag column is (``tag_index_``, a property of
+    its class, so this holds before it is fitted too).
+    """
+    return getattr(type(_unwrap(estimator)), "tag_index_", None) is not None
 
 
 @fill_doc

@@ -25,6 +25,7 @@ from ._causal import SequenceModelMixin, negated_error, run_causal, warn_if_unro
 from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smooth_offline
 from ._folds import out_of_fold_apply, sequence_cv
 from ._forest import default_estimator
+from ._posetag import predicts_tag
 from ._scale import world_unit
 from ._state import DerivedStateMixin
 from ._validation import check_groups, conform_skeleton_input, sequence_indices, skeleton_of, skeleton_targets
@@ -274,10 +275,10 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         check_consistent_length(X, y)
         check_groups(groups, X.shape[0])
         warn_if_unrouted(self, groups, "fit")
-        joint = type(_unwrap(self._base()))
-        if bounds is not None and getattr(joint, "tag_index_", None) is not None:
+        if bounds is not None and predicts_tag(self._base()):
+            joint = type(_unwrap(self._base())).__name__
             raise ValueError(
-                f"bounds={self.bounds} is for taggers; the tag of {joint.__name__} is kept in [0, 1] "
+                f"bounds={self.bounds} is for taggers; the tag of {joint} is kept in [0, 1] "
                 "already and its joints are unbounded: use bounds=None."
             )
         if bounds is not None:

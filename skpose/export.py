@@ -354,8 +354,10 @@ def to_onnx(model, *, candidates=False):
             # absent: the paper's prior, the previous output
             meta.update(prior=model.prior, damping=model.damping)
         model, candidates = model.estimator_, True
+    from ._posetag import predicts_tag
+
     model = _unwrap(model)
-    if getattr(type(model), "tag_index_", None) is not None:
+    if predicts_tag(model):
         raise NotImplementedError(
             f"to_onnx does not export {type(model).__name__} (its tag column and tag feature have no graph yet); "
             "export a corrector and a tagger fitted separately."
