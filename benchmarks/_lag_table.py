@@ -90,7 +90,7 @@ def skeleton_table(data, cfg, log, tune, models=None, preds=None):
     c = data.correction
     Xtr, ytr, gtr, Xte, yte, gte = c.X_train, c.y_train, c.groups_train, c.X_test, c.y_test, c.groups_test
     T, leaf, rs, nj = cfg["n_estimators"], cfg["min_samples_leaf"], cfg["random_state"], cfg["n_jobs"]
-    forest = lambda: OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj, **cfg["forest"])
+    forest = lambda: OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj, **cfg["corrector"])
     models = dict(models or {})
     preds = dict(preds or {})
     if "RFR" not in models:

@@ -97,7 +97,12 @@ SENSOR_ALL = ["field_of_view", "distance", "facing", "size", "relative_depth"]
 
 
 def _forest(T, rs, **kw):
-    return OffsetForestRegressor(T, random_state=rs, **kw)
+    """The ensemble and feature rows: learning from the training pairs alone, as when they were chosen."""
+    return OffsetForestRegressor(T, random_state=rs, **{"mirror": False, **kw})
+
+
+def _default(T, rs):
+    return OffsetForestRegressor(T, random_state=rs)
 
 
 def _rfr(T, rs, **kw):
@@ -137,10 +142,13 @@ def models(T=30, rs=0, quick=False):
             lambda: CascadeRegressor(_forest(T, rs, bootstrap=None), cv=3, learning_rate=0.5), "subject"),
         "extra-trees + sensor + relative depth, RFRT": (
             lambda: TemporalSmoother(_forest(T, rs, bootstrap=None, sensor_features=SENSOR_ALL)), "take"),
-        "default OffsetForestRegressor": (lambda: _forest(T, rs), None),
-        "default RFRC": (lambda: CascadeRegressor(_forest(T, rs)), "subject"),
-        "default RFRT": (lambda: TemporalSmoother(_forest(T, rs)), "take"),
-        "default RFRCT": (lambda: TemporalSmoother(CascadeRegressor(_forest(T, rs))), "take"),
+        "RFR + mirror images": (lambda: _rfr(T, rs, mirror=True), None),
+        "extra-trees, bootstrap + mirror images": (
+            lambda: _forest(T, rs, ensemble="extra-trees", bootstrap=True, mirror=True), None),
+        "default OffsetForestRegressor": (lambda: _default(T, rs), None),
+        "default RFRC": (lambda: CascadeRegressor(_default(T, rs)), "subject"),
+        "default RFRT": (lambda: TemporalSmoother(_default(T, rs)), "take"),
+        "default RFRCT": (lambda: TemporalSmoother(CascadeRegressor(_default(T, rs))), "take"),
     }
     if quick:
         for name in ("extra-trees, bootstrap", "extra-trees + sensor + relative depth",
@@ -255,7 +263,7 @@ def run(n_subjects=8, takes=4, n_folds=4, T=30, random_state=0, quick=False, log
     start = time.perf_counter()
     calibrated = calibration(data, folds, {
         "RFR": lambda: _rfr(T, random_state),
-        "extra-trees (default)": lambda: _forest(T, random_state),
+        "default": lambda: _default(T, random_state),
     }) if names is None or "calibration" in names else {}
     log(f"real-like  per-subject calibration {calibrated}  ({time.perf_counter() - start:.0f}s)")
     return {"shape": shape, "cm": {k: 100 * float(np.mean(v)) for k, v in table.items()},

@@ -216,7 +216,7 @@ def keraal(figure, out_dir):
     from skpose.datasets import read_kinect_v2_text
 
     out = {}
-    reports = {}
+    reports, pairs = {}, {}
     for kin in sorted(KERAAL.glob("G3-Kinect-*.txt")):
         name = kin.name.split("-")[2]
         opt = kin.with_name(kin.name.replace("Kinect", "Vicon"))
@@ -226,6 +226,7 @@ def keraal(figure, out_dir):
         X, y, good, rep = pair_recordings(tracker, mocap, joint_map=KERAAL_MAP, mocap_units="mm",
                                           rate_range=(0.8, 1.25), surface_offsets=True)  # fmt: skip
         reports[name] = rep
+        pairs[name] = (X[good], y[good])
         out[name] = {
             "tracker_frames": len(tracker.X), "optical_frames": len(mocap[0]),
             "rate_ratio": rep.rate, "optical_rate_hz": 60.0 / rep.rate * 1.0,
@@ -236,6 +237,8 @@ def keraal(figure, out_dir):
             "trimmed_joints": rep.trimmed_joints,
         }  # fmt: skip
         print(f"KERAAL {name}:\n{rep}\n")
+    if len(pairs) > 1:
+        out["correction"] = keraal_correction(pairs, tracker.skeleton)
     if figure and reports:
         from skpose.plotting import plot_pairing
 
@@ -254,6 +257,33 @@ def keraal(figure, out_dir):
         path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=110)
         out["figure"] = str(path)
+    return out
+
+
+def keraal_correction(pairs, skeleton, trees=30, seeds=3):
+    """Each recording corrected by forests trained on the other two, with and without mirror images.
+
+    Mean distance (cm) of the mapped joints to the paired optical ones over
+    the good rows; each forest size averaged over ``seeds`` random states.
+    The three recordings are three different exercises: a forest trained on
+    two of them meets a new motion, which is hard (the input can be better).
+    """
+    def error(y, P):
+        return 100 * float(np.nanmean(np.linalg.norm((P - y).reshape(len(y), -1, 3), axis=2)))
+
+    out = {}
+    for test, (X_test, y_test) in pairs.items():
+        X_train = np.vstack([X for name, (X, _) in pairs.items() if name != test])
+        y_train = np.vstack([y for name, (_, y) in pairs.items() if name != test])
+        row = {"input": error(y_test, X_test[:, : y_test.shape[1]])}
+        for mirror in (False, True):
+            row[f"mirror={mirror}"] = float(np.mean([
+                error(y_test, OffsetForestRegressor(trees, mirror=mirror, skeleton=skeleton, random_state=seed)
+                      .fit(X_train, y_train).predict(X_test))
+                for seed in range(seeds)
+            ]))  # fmt: skip
+        out[test] = row
+        print(f"KERAAL correction of {test} (trained on the others): " + ", ".join(f"{k} {v:.2f} cm" for k, v in row.items()))
     return out
 
 
@@ -276,12 +306,17 @@ def markdown(res):
     if res.get("keraal"):
         lines += ["", "## KERAAL (Kinect v2 + optical surface targets)", ""]
         for name, r in res["keraal"].items():
-            if name == "figure":
+            if name in ("figure", "correction"):
                 continue
             lines.append(f"- {name}: rate ratio {r['rate_ratio']:.4f} (optical ≈ {r['optical_rate_hz']:.1f} Hz if the "
                          f"Kinect runs at 30), offset {r['offset_s']:+.3f} s, r = {r['confidence']:.3f} "
                          f"(margin {r['margin']:.3f}), {r['good']}/{r['rows']} good rows; residual (cm): "
                          + ", ".join(f"{j} {v:.1f}" for j, v in r["residual_cm"].items()))  # fmt: skip
+        if res["keraal"].get("correction"):
+            lines += ["", "Each recording corrected by a 30-tree forest trained on the other two (cm, 3 seeds):", "",
+                      "| held out | input | mirror=False | mirror=True |", "|---|---|---|---|"]
+            for name, r in res["keraal"]["correction"].items():
+                lines.append(f"| {name} | {r['input']:.2f} | {r['mirror=False']:.2f} | {r['mirror=True']:.2f} |")
     return "\n".join(lines) + "\n"
 
 

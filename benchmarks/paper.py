@@ -95,8 +95,10 @@ STEP_SHARE = {
 
 # The paper's forest (a random forest on bootstrap samples) in every experiment here, whatever
 # OffsetForestRegressor's default ensemble: the tables reproduce the paper's method. The
-# ensemble table of docs/results.rst compares the two forests.
+# ensemble table of docs/results.rst compares the two forests. The paper's corrector also
+# learns from the training pairs alone, without their mirror images.
 PAPER_FOREST = {"ensemble": "random-forest", "bootstrap": True}
+PAPER_RFR = {**PAPER_FOREST, "mirror": False}
 
 
 # The real-tracker-like table (benchmarks/_real_like.py) runs after the paper's steps;
@@ -147,6 +149,7 @@ def _config(quick, random_state, n_jobs):
         "n_layers": 2,
         # every "RFR" of the report, the lag table's too, is the paper's forest
         "forest": PAPER_FOREST,
+        "corrector": PAPER_RFR,
         "gpr_max_train": 300 if quick else 1000,
         "svr_max_train": 800 if quick else 3720,
         "trees_sweep": [1, 10, 50] if quick else [1, 5, 10, 20, 30, 50],
@@ -307,7 +310,7 @@ def skeleton_experiments(data, cfg, log):
     Xtr, ytr, gtr, Xte, yte, gte = c.X_train, c.y_train, c.groups_train, c.X_test, c.y_test, c.groups_test
     rs, nj = cfg["random_state"], cfg["n_jobs"]
     T, leaf = cfg["n_estimators"], cfg["min_samples_leaf"]
-    forest = lambda **kw: OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj, **{**PAPER_FOREST, **kw})
+    forest = lambda **kw: OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj, **{**PAPER_RFR, **kw})
     paper_cascade = lambda: CascadeRegressor(forest(), n_layers=cfg["n_layers"])
     oof_cascade = lambda: CascadeRegressor(forest(), n_layers=cfg["n_layers"], cv=3, learning_rate=0.5)
     run = _Runner("skeleton", "msJE", mean_sum_joint_error, (Xtr, ytr, gtr), (Xte, yte, gte), log,
@@ -361,6 +364,22 @@ def skeleton_experiments(data, cfg, log):
     run("One Euro (on ST)", OneEuroFilter())
     run("Holt / Kinect SDK (on ST)", HoltFilter())
     run("RFR + One Euro", OneEuroFilter(estimator=FrozenEstimator(rfr)))
+    # skpose's own defaults (extra-trees on bootstrap samples that learn from mirror images too),
+    # the paper's size and leaf, the smoother tuned the same way
+    default_forest = lambda: OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj)
+    default_cascade = lambda: CascadeRegressor(default_forest(), n_layers=cfg["n_layers"])
+    run("RFR (skpose defaults)", default_forest())
+    default_rfrc = run("RFRC (skpose defaults)", default_cascade())
+    name = "RFRCT (skpose defaults)"
+    if cfg["quick"]:
+        tuned[name] = {"chosen": tuned["RFRT"]["chosen"], "grid": "same as RFRT (--quick)"}
+    else:
+        params, table, seconds = tune_smoother(default_cascade, Xtr, ytr, gtr, cfg["skeleton_grid"],
+                                               subjects=c.subject_train, random_state=rs,
+                                               fraction=cfg["validation_fraction"])
+        tuned[name] = {"chosen": params, "grid": table, "tuning_s": seconds}
+    run(name, TemporalSmoother(FrozenEstimator(default_rfrc), **tuned[name]["chosen"]),
+        tuning_s=tuned[name].get("tuning_s"))
 
     occlusion = {name: _occlusion_reduction(yte, Xte, preds[name]) for name in ("RFR", "RFRCT", "RFRCT (out-of-fold)")}
     return {
@@ -406,7 +425,7 @@ def skeleton_sweeps(data, cfg, log):
     names = ("RFR", "RFRC") if cfg["sweep_cascade"] else ("RFR",)
 
     def evaluate(T, leaf):
-        base = OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj, **PAPER_FOREST)
+        base = OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj, **PAPER_RFR)
         models = [base, CascadeRegressor(base, n_layers=cfg["n_layers"])][: len(names)]
         return [mean_sum_joint_error(c.y_test, m.fit(c.X_train, c.y_train).predict(c.X_test)) for m in models]
 
@@ -430,7 +449,7 @@ def exemplar_coverage(cfg, log):
         train = make_swings(n, random_state=rs + n)
         out["train_frames"].append(int(len(train.X)))
         out["K-SYS"].append(mean_sum_joint_error(test.y, baselines.ksys_regressor().fit(train.X, train.y).predict(test.X)))
-        rfr = OffsetForestRegressor(cfg["n_estimators"], min_samples_leaf=cfg["min_samples_leaf"], random_state=rs, n_jobs=nj, **PAPER_FOREST)
+        rfr = OffsetForestRegressor(cfg["n_estimators"], min_samples_leaf=cfg["min_samples_leaf"], random_state=rs, n_jobs=nj, **PAPER_RFR)
         out["RFR"].append(mean_sum_joint_error(test.y, rfr.fit(train.X, train.y).predict(test.X)))
         log(f"coverage  {n} training swings: K-SYS {out['K-SYS'][-1]:.4f}  RFR {out['RFR'][-1]:.4f}"
             f"  (input {out['Input']:.4f})")
@@ -556,7 +575,7 @@ def runtime(data, cfg, log, tag_params):
 
     out = {"RFR (skeleton)": {}, "RFRT (tag)": {}}
     for T in (10, 20, 30) if cfg["quick"] else (10, 20, 30, 50):
-        rfr = OffsetForestRegressor(T, min_samples_leaf=cfg["min_samples_leaf"], random_state=rs, n_jobs=1, **PAPER_FOREST)
+        rfr = OffsetForestRegressor(T, min_samples_leaf=cfg["min_samples_leaf"], random_state=rs, n_jobs=1, **PAPER_RFR)
         rfr.fit(c.X_train, c.y_train)
         out["RFR (skeleton)"][str(T)] = per_frame(lambda x: rfr.predict(x[None]), frames_c)
         rfrt = TemporalSmoother(baselines.rfr_tagger(T, cfg["min_samples_leaf"], random_state=rs, **PAPER_FOREST),

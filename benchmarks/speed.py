@@ -240,9 +240,12 @@ def run(quick=False, random_state=0, trees=(10, 20, 30, 50)):
     out = {"stream_ms": {}, "batch_fps": {}, "sklearn_single_frame_ms": {}, "sklearn_batch_fps": {},
            "stream_speedup_vs_sklearn": {}, "batch_ratio_vs_sklearn": {}}
     features = SkeletonNormalizer().fit(c.X_train)
-    F_train, F_test = features.transform(c.X_train), features.transform(c.X_test)
-    scale = skpose.skeleton_scale(c.X_train)
-    D = (c.y_train - c.X_train[:, :60]) / scale[:, None]
+    F_test = features.transform(c.X_test)
+    # what the model learns from: the training rows and their mirror images (mirror=True, the default)
+    X_fit = np.vstack([c.X_train, skpose.mirror_skeletons(c.X_train)])
+    y_fit = np.vstack([c.y_train, skpose.mirror_skeletons(c.y_train)])
+    F_fit = features.transform(X_fit)
+    D = (y_fit - X_fit[:, :60]) / skpose.skeleton_scale(X_fit)[:, None]
     for T in trees:
         key = str(T)
         rfr = OffsetForestRegressor(T, random_state=random_state, n_jobs=1)
@@ -252,7 +255,7 @@ def run(quick=False, random_state=0, trees=(10, 20, 30, 50)):
         # the same scikit-learn forest (ensemble, parameters) on the same features and offsets, unwrapped
         plain = clone(rfr.forest_)
         t0 = time.perf_counter()
-        plain.fit(F_train, D)
+        plain.fit(F_fit, D)
         fit_plain = time.perf_counter() - t0
         rfrc = CascadeRegressor(OffsetForestRegressor(T, random_state=random_state, n_jobs=1)).fit(c.X_train, c.y_train)
         models = {

@@ -36,7 +36,8 @@ The method, step by step (paper section and equations -> module):
   K-SYS targets -> ``_targets``; the offset meta-estimator -> ``_offset``;
   one forest for the skeleton and the tag (Eq. 3-6 with 16) -> ``_posetag``
 * the random forest RFR and its leaf table (Sec. 3.3.2, Eq. 4) -> ``_forest``,
-  ``_leaves``; compact pickles -> ``_compact``
+  ``_leaves``; compact pickles -> ``_compact``; the mirror images it also learns
+  from (left and right swapped) -> ``_mirror``
 * per-tree candidates and their kernel density P(D) (Eq. 5, 16) -> ``_candidates``,
   ``_density``
 * the cascade RFRC (Eq. 7-12) -> ``_cascade``; a corrector adapted to one person
@@ -92,6 +93,7 @@ from ._filters import HoltFilter, OneEuroFilter
 from ._info import show_versions
 from ._forest import OffsetForestRegressor
 from ._leaves import LeafTable
+from ._mirror import mirror_skeletons
 from ._nearest import NearestExemplarRegressor
 from ._normalizer import SkeletonNormalizer, bone_directions
 from ._offset import OffsetRegressor
@@ -153,6 +155,7 @@ __all__ = [
     "load",
     "load_model",
     "metrics",
+    "mirror_skeletons",
     "register_skeleton",
     "save",
     "save_model",

@@ -95,6 +95,22 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
     sensor_features : bool, str or list of str, default=False
         Also use where the person is relative to the sensor (field of view,
         distance, facing angle, size); see :class:`SkeletonNormalizer`.
+    mirror : bool, default=True
+        Also learn from the mirror image of every training pair: the scene
+        reflected in the sensor's vertical plane, left and right joints
+        swapped (:func:`~skpose.mirror_skeletons`), as if the recording had
+        been made of the mirrored motion. It doubles the training rows (and
+        the fitting time) and holds if the tracker treats the two sides of
+        the body alike, as the built-in tracker profiles do; a tracker that
+        errs on one side only loses that bias with it (``mirror=False``, and
+        compare the two by cross-validation on your pairs). With 30 trees it
+        lowered the msJE of the paper's generated splits by 1.8 % and 7.0 %,
+        the error on real-tracker-like pairs by 6.2 %, and on each of three real
+        Kinect v2 recordings with optical ground truth, held out in turn
+        (``benchmarks/ensembles.py``, ``_real_like.py``, ``paired.py``).
+        A custom skeleton whose template is not left-right symmetric has no
+        mirror image: ``fit`` then raises ``ValueError`` naming
+        ``mirror=False``.
     target : {"offset", "absolute", "exemplar"}, default="offset"
         ``"absolute"`` gives the paper's RFRA baseline (hip-centred GT over
         :math:`\\lambda(GT)`); see :class:`OffsetRegressor`.
@@ -145,6 +161,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         "ensemble": [StrOptions(set(ENSEMBLES))],
         "include_confidence": ["boolean"],
         "sensor_features": SkeletonNormalizer._parameter_constraints["sensor_features"],
+        "mirror": ["boolean"],
         "target": TARGET_CONSTRAINT,
     }
 
@@ -162,6 +179,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         ensemble="extra-trees",
         include_confidence=True,
         sensor_features=False,
+        mirror=True,
         target="offset",
         skeleton="kinect20",
         n_jobs=None,
@@ -179,6 +197,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         self.ensemble = ensemble
         self.include_confidence = include_confidence
         self.sensor_features = sensor_features
+        self.mirror = mirror
         self.target = target
         self.skeleton = skeleton
         self.n_jobs = n_jobs
@@ -216,8 +235,9 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         return self.forest_.feature_importances_
 
     _derived_attributes = ("leaf_table_",)
-    # files from before ``ensemble`` hold a random forest grown on bootstrap samples
-    _defaults_before_it_existed = {"ensemble": "random-forest"}
+    # files from before ``ensemble`` hold a random forest grown on bootstrap samples, and
+    # files from before ``mirror`` learnt from the training rows alone
+    _defaults_before_it_existed = {"ensemble": "random-forest", "mirror": False}
 
     def _rebuild_derived(self):
         if hasattr(self, "forest_"):

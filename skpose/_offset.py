@@ -16,6 +16,7 @@ from sklearn.utils._param_validation import HasMethods
 
 from ._candidates import Candidates, candidate_source
 from ._density import log_kernel_density
+from ._mirror import mirror_skeletons
 from ._docs import fill_doc
 from ._normalizer import SkeletonNormalizer
 from ._params import SKELETON
@@ -85,6 +86,8 @@ class _BaseOffsetRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, Regressor
 
     _parameter_constraints = {"skeleton": SKELETON}
     _derived_attributes = ("_source",)
+    # subclasses that learn from mirror images take ``mirror`` as a parameter
+    mirror = False
 
     def _target_kind(self):
         return self.target
@@ -139,8 +142,10 @@ class _BaseOffsetRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, Regressor
         X, y = validate_skeleton_data(
             self, X, y, reset=True, skeleton=sk, allow_references=True, multi_output=True, y_numeric=True, allow_nan_y=True
         )
-        batch = _SkeletonInput(X, sk)
         y, extra = self._split_targets(y, sk)
+        if self.mirror:
+            X, y, extra = self._with_mirror_images(X, y, extra, sk)
+        batch = _SkeletonInput(X, sk)
         check_positive_scale(batch.scale, "input skeletons (X rows)")
         truth = y.reshape(len(batch), sk.n_joints, 3)
         unknown = ~np.isfinite(truth)
@@ -170,6 +175,11 @@ class _BaseOffsetRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, Regressor
                 f"ground-truth joint positions of skeleton {sk.name!r}."
             )
         return y, None
+
+    def _with_mirror_images(self, X, y, extra, sk):
+        """The training rows and, after them, their mirror images (``mirror=True``; see ``_mirror``)."""
+        extra = None if extra is None else np.concatenate([extra, extra])
+        return np.vstack([X, mirror_skeletons(X, sk)]), np.vstack([y, mirror_skeletons(y, sk)]), extra
 
     def _with_extra_targets(self, D, known, extra):
         """The regressed targets: the encoded skeleton ``D``, and what ``_split_targets`` set aside."""
@@ -274,6 +284,10 @@ class OffsetRegressor(_BaseOffsetRegressor):
         rescaled by :math:`\\lambda(ST)` and moved to the ST hip centre.
         ``"exemplar"`` divides the hip-centred GT by :math:`\\lambda(ST)` instead
         (the K-SYS scaling).
+    mirror : bool, default=False
+        Also learn from the mirror image of every training pair
+        (:func:`~skpose.mirror_skeletons`); see :class:`OffsetForestRegressor`,
+        where it is the default. Off here, so the baselines stay the paper's.
     %(skeleton)s
 
     Attributes
@@ -306,11 +320,13 @@ class OffsetRegressor(_BaseOffsetRegressor):
         **_BaseOffsetRegressor._parameter_constraints,
         "regressor": [HasMethods(["fit", "predict"]), None],
         "target": TARGET_CONSTRAINT,
+        "mirror": ["boolean"],
     }
 
-    def __init__(self, regressor=None, *, target="offset", skeleton="kinect20"):
+    def __init__(self, regressor=None, *, target="offset", mirror=False, skeleton="kinect20"):
         self.regressor = regressor
         self.target = target
+        self.mirror = mirror
         self.skeleton = skeleton
 
     def _make_regressor(self):

@@ -75,6 +75,14 @@ class PoseTagRegressor(OffsetForestRegressor):
     cv : int, cross-validation generator or iterable, default=3
         Folds of those out-of-fold tags (``tag_feature=True`` only); an int
         means that many folds by sequence, see :class:`CascadeRegressor`.
+    mirror : bool, default=False
+        Also learn from mirror images of the training pairs, as
+        :class:`OffsetForestRegressor` does by default. Off here: the mirror
+        image of a swing is another-handed swing, whose stages look like
+        other stages of the original (a backswing like a follow-through), so
+        the images teach the tag the wrong stage: trained on 8 generated
+        swings (20 trees), the tag RMS on 4 new ones is 0.39 without images,
+        0.49 with them, 0.45 for a constant tag (``tests/test_mirror.py``).
     criterion, max_depth, min_samples_split, min_samples_leaf, max_features, max_samples, bootstrap, ensemble, \
 include_confidence, sensor_features, target, n_jobs, random_state, verbose
         As for :class:`OffsetForestRegressor` (the defaults are the same).
@@ -144,6 +152,7 @@ include_confidence, sensor_features, target, n_jobs, random_state, verbose
         ensemble="extra-trees",
         include_confidence=True,
         sensor_features=False,
+        mirror=False,
         target="offset",
         skeleton="kinect20",
         n_jobs=None,
@@ -154,7 +163,7 @@ include_confidence, sensor_features, target, n_jobs, random_state, verbose
             n_estimators, criterion=criterion, max_depth=max_depth, min_samples_split=min_samples_split,
             min_samples_leaf=min_samples_leaf, max_features=max_features, max_samples=max_samples,
             bootstrap=bootstrap, ensemble=ensemble, include_confidence=include_confidence,
-            sensor_features=sensor_features, target=target, skeleton=skeleton, n_jobs=n_jobs,
+            sensor_features=sensor_features, mirror=mirror, target=target, skeleton=skeleton, n_jobs=n_jobs,
             random_state=random_state, verbose=verbose,
         )
         self.tag_weight = tag_weight
@@ -196,6 +205,12 @@ include_confidence, sensor_features, target, n_jobs, random_state, verbose
         if not np.all(np.isfinite(tag)) or np.any((tag < 0) | (tag > 1)):
             raise ValueError(f"the tag (column {p} of y) must be finite and in [0, 1].")
         return y[:, :p], tag
+
+    def _with_mirror_images(self, X, y, extra, sk):
+        # a mirror image belongs to its sequence: the out-of-fold tags keep both in one fold
+        if self._fit_groups is not None:
+            self._fit_groups = np.concatenate([self._fit_groups, self._fit_groups])
+        return super()._with_mirror_images(X, y, extra, sk)
 
     def _with_extra_targets(self, D, known, tag):
         if self.tag_weight == "balanced":

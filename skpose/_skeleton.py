@@ -51,6 +51,11 @@ class Skeleton:
         (x negated) and share a parent, nearest the root first (for KINECT20:
         the hips, then the shoulders). Their left-to-right vector gives a
         frame's facing direction when missing joints are imputed.
+    mirror_index : ndarray of shape (n_joints,) or None
+        The joint that is each joint's mirror image (x negated): left and
+        right swapped, a joint on the midline its own image; ``None`` when
+        the template is not left-right symmetric. :func:`mirror_skeletons`
+        uses it.
 
     Examples
     --------
@@ -74,6 +79,7 @@ class Skeleton:
         "_stable_indices",
         "_bone_lengths",
         "_mirror_pairs",
+        "_mirror_index",
     )
 
     def __init__(self, name, joint_names, parents, template, stable_joints, template_source=""):
@@ -109,7 +115,8 @@ class Skeleton:
         if np.any(lengths[stable - 1] <= 0):
             raise ValueError("Template bones of the stable joints must have non-zero length.")
         mirror = _mirror_pairs(template, parents)
-        for arr in (template, bones, lengths, stable, mirror):
+        image = _mirror_index(template, parents)
+        for arr in (template, bones, lengths, stable, mirror) + (() if image is None else (image,)):
             arr.setflags(write=False)
         self._name = str(name)
         self._joint_names = joint_names
@@ -121,6 +128,7 @@ class Skeleton:
         self._stable_indices = stable
         self._bone_lengths = lengths
         self._mirror_pairs = mirror
+        self._mirror_index = image
 
     name = property(lambda self: self._name, doc="Registry name of the skeleton.")
     joint_names = property(lambda self: self._joint_names, doc="Joint names in column order.")
@@ -131,6 +139,7 @@ class Skeleton:
     template_source = property(lambda self: self._template_source, doc="Source of the template.")
     bones = property(lambda self: self._bones, doc="Non-root joint indices (one bone each).")
     mirror_pairs = property(lambda self: self._mirror_pairs, doc="(left, right) mirror-image joints, root first.")
+    mirror_index = property(lambda self: self._mirror_index, doc="Each joint's mirror image, or None.")
     n_joints = property(lambda self: len(self._joint_names), doc="Number of joints.")
     n_bones = property(lambda self: len(self._joint_names) - 1, doc="Number of bones.")
 
@@ -221,6 +230,24 @@ def _mirror_pairs(template, parents):
                 pairs.append((depth[a], a, b))
     pairs.sort()
     return np.array([(a, b) for _, a, b in pairs], dtype=np.intp).reshape(-1, 2)
+
+
+def _mirror_index(template, parents):
+    """Each joint's mirror image in the template (x negated, parent the parent's image), or None.
+
+    None when some joint has no image: the skeleton is not left-right symmetric.
+    """
+    image = np.full(len(parents), -1, dtype=np.intp)
+    flipped = template * np.array([-1.0, 1.0, 1.0])
+    for j, p in enumerate(parents):  # parents come first, so image[p] is known
+        for k in range(len(parents)):
+            same_parent = (parents[k] == -1) if p == -1 else (parents[k] == image[p])
+            if same_parent and np.allclose(template[k], flipped[j], atol=1e-9):
+                image[j] = k
+                break
+        else:
+            return None
+    return image
 
 
 def _kinect20_template():

@@ -146,7 +146,10 @@ def test_kinect_text_output_and_fit_on_generated(tmp_path, capsys):
     assert "no tag column" in capsys.readouterr().err
     model = load_model(tmp_path / "rfr.joblib")
     back = read_kinect_sdk_text(tmp_path / "take.txt")
-    np.testing.assert_allclose(back.X[:, :60], model.corrector.predict(X[:7]), atol=1e-6, rtol=0)
+    # what was corrected is the csv file's content (written to 6 decimals), and the output file
+    # holds 6 decimals again: within 5e-7 m of the model's prediction on that content
+    corrected = model.corrector.predict(read_csv(tmp_path / "take.csv").X)
+    np.testing.assert_allclose(back.X[:, :60], corrected, atol=5e-7 + 1e-12, rtol=0)
     with pytest.raises(SystemExit):  # the output would overwrite the input
         main(args)
     (tmp_path / "take.dat").write_text((tmp_path / "take.csv").read_text())

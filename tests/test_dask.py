@@ -129,9 +129,11 @@ def test_forest_fitted_on_cluster_predicts_like_local_fit(client, data, monkeypa
         remote = OffsetForestRegressor(8, n_jobs=-1, random_state=0).fit(X, y)
     assert_ran_on_workers(client, record, "_parallel_build_trees", 8)
     np.testing.assert_array_equal(remote.predict(X_test), local.predict(X_test))
-    # the trees' input, the H(ST) features, goes out once for all 8 tree tasks
+    # the trees' input, the H(ST) features of the rows and their mirror images, goes out once
+    # for all 8 tree tasks
     n_features = remote.normalizer_.get_feature_names_out().size
-    assert record.times_scattered(lambda a: a.shape == (X.shape[0], n_features)) == 1
+    assert remote.mirror
+    assert record.times_scattered(lambda a: a.shape == (2 * X.shape[0], n_features)) == 1
     assert record.inline_bytes < X.nbytes // 10
 
 

@@ -136,6 +136,7 @@ def test_files_of_skpose_0_1_0_still_load():
     assert clone(old["rfrct"]).get_params()["estimator__verbose"] == 0
     # ... except where the default would refit another model: 0.1.0 had one forest and kept every layer
     assert old["rfr"].get_params()["ensemble"] == "random-forest" and old["rfr"].forest_.bootstrap is True
+    assert old["rfr"].get_params()["mirror"] is False
     assert clone(old["rfrct"]).get_params()["estimator__check_layers"] is False
 
 

@@ -35,7 +35,7 @@ def test_shapes_and_bounds(joint):
 
 def test_skeleton_part_is_an_offset_forest_when_the_tag_barely_weighs():
     """With a negligible tag weight the splits are the offset forest's (up to near-ties of impurity)."""
-    alone = OffsetForestRegressor(n_estimators=5, random_state=0).fit(X, Y).predict(X)
+    alone = OffsetForestRegressor(n_estimators=5, random_state=0, mirror=False).fit(X, Y).predict(X)
     joint = PoseTagRegressor(n_estimators=5, random_state=0, tag_weight=1e-9).fit(X, YT).predict(X)
     same = np.all(np.isclose(joint[:, :60], alone, rtol=0, atol=1e-9), axis=1)
     assert same.mean() > 0.95

@@ -22,6 +22,8 @@ def models():
     if "ensemble" in inspect.signature(OffsetForestRegressor).parameters:
         # refitted now: 0.1.0's only forest, and its cascade kept every layer
         small["ensemble"], cascade["check_layers"] = "random-forest", False
+    if "mirror" in inspect.signature(OffsetForestRegressor).parameters:
+        small["mirror"] = False  # 0.1.0 learnt from the training rows alone
     tagger = make_pipeline(SkeletonNormalizer(), RandomForestRegressor(2, max_depth=4, random_state=0))
     return {
         "rfr": OffsetForestRegressor(**small).fit(X, Y),
