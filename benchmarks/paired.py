@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from skpose import KINECT20, OffsetForestRegressor
+from skpose._offset import known_mean
 from skpose.datasets import Camera, make_swings, pair_recordings, simulate_kinect
 from skpose.datasets._rigid import robust_rigid_fit, rotation_angle
 from skpose.datasets._trackers import check_tracker
@@ -264,9 +265,10 @@ def keraal_correction(pairs, skeleton, trees=30, seeds=3):
     """Each recording corrected by forests trained on the other two, with and without mirror images.
 
     Mean distance (cm) of the mapped joints to the paired optical ones over
-    the good rows; each forest size averaged over ``seeds`` random states.
-    The three recordings are three different exercises: a forest trained on
-    two of them meets a new motion, which is hard (the input can be better).
+    the good rows; each forest averaged over ``seeds`` random states. Beside
+    them, the per-joint mean offset of the other two recordings (a
+    constant), which tells whether the tracker's bias carries over between
+    recordings at all.
     """
     def error(y, P):
         return 100 * float(np.nanmean(np.linalg.norm((P - y).reshape(len(y), -1, 3), axis=2)))
@@ -275,7 +277,9 @@ def keraal_correction(pairs, skeleton, trees=30, seeds=3):
     for test, (X_test, y_test) in pairs.items():
         X_train = np.vstack([X for name, (X, _) in pairs.items() if name != test])
         y_train = np.vstack([y for name, (_, y) in pairs.items() if name != test])
-        row = {"input": error(y_test, X_test[:, : y_test.shape[1]])}
+        p = y_test.shape[1]
+        constant = known_mean(y_train - X_train[:, :p])
+        row = {"input": error(y_test, X_test[:, :p]), "constant": error(y_test, X_test[:, :p] + constant)}
         for mirror in (False, True):
             row[f"mirror={mirror}"] = float(np.mean([
                 error(y_test, OffsetForestRegressor(trees, mirror=mirror, skeleton=skeleton, random_state=seed)
@@ -314,9 +318,10 @@ def markdown(res):
                          + ", ".join(f"{j} {v:.1f}" for j, v in r["residual_cm"].items()))  # fmt: skip
         if res["keraal"].get("correction"):
             lines += ["", "Each recording corrected by a 30-tree forest trained on the other two (cm, 3 seeds):", "",
-                      "| held out | input | mirror=False | mirror=True |", "|---|---|---|---|"]
+                      "| held out | input | per-joint constant | mirror=False | mirror=True |", "|---|---|---|---|---|"]
             for name, r in res["keraal"]["correction"].items():
-                lines.append(f"| {name} | {r['input']:.2f} | {r['mirror=False']:.2f} | {r['mirror=True']:.2f} |")
+                lines.append(f"| {name} | {r['input']:.2f} | {r['constant']:.2f} | {r['mirror=False']:.2f} "
+                             f"| {r['mirror=True']:.2f} |")
     return "\n".join(lines) + "\n"
 
 
