@@ -137,8 +137,8 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         the stream does the same), walking the tree from the root and keeping
         each bone's direction (:mod:`skpose._bones`); the offline mode
         projects onto the whole sequence's mean lengths. Skeleton outputs
-        only. On held-out generated sequences it changes the msJE by -0.9 to
-        +1.5 % depending on the tracker and bandwidth (off by default since
+        only. On held-out generated sequences it changes the msJE by -0.7 to
+        +1.8 % depending on the tracker and bandwidth (off by default since
         it can cost accuracy; see the simulator documentation); it cuts the
         output's bone-length CV about threefold.
     prior : {"paper", "velocity"}, default="paper"
@@ -458,7 +458,8 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         if self._tag is None:
             return bounds
         factor = inputs[2][:, None]
-        return bounds[0] * np.ones_like(factor), np.where(np.isfinite(bounds[1]), bounds[1] * factor, np.inf)
+        # the box scales with its column; an infinite side stays as it is
+        return tuple(np.where(np.isfinite(b), b * factor, b) for b in bounds)
 
     # -- the causal-model protocol of skpose._causal --
     def _prepare(self, X):
