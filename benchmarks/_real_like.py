@@ -98,11 +98,11 @@ SENSOR_ALL = ["field_of_view", "distance", "facing", "size", "relative_depth"]
 
 def _forest(T, rs, **kw):
     """The ensemble and feature rows: learning from the training pairs alone, as when they were chosen."""
-    return OffsetForestRegressor(T, random_state=rs, **{"mirror": False, **kw})
+    return OffsetForestRegressor(T, random_state=rs, **{"mirror": False, "joint_pairs": False, **kw})
 
 
-def _default(T, rs):
-    return OffsetForestRegressor(T, random_state=rs)
+def _default(T, rs, **kw):
+    return OffsetForestRegressor(T, random_state=rs, **kw)
 
 
 def _rfr(T, rs, **kw):
@@ -149,6 +149,9 @@ def models(T=30, rs=0, quick=False):
         "default RFRC": (lambda: CascadeRegressor(_default(T, rs)), "subject"),
         "default RFRT": (lambda: TemporalSmoother(_default(T, rs)), "take"),
         "default RFRCT": (lambda: TemporalSmoother(CascadeRegressor(_default(T, rs))), "take"),
+        "default without joint pairs": (lambda: _default(T, rs, joint_pairs=False), None),
+        "default RFRCT without joint pairs": (
+            lambda: TemporalSmoother(CascadeRegressor(_default(T, rs, joint_pairs=False))), "take"),
     }
     if quick:
         for name in ("extra-trees, bootstrap", "extra-trees + sensor + relative depth",

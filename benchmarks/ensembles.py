@@ -32,7 +32,8 @@ def run(n_estimators=30, seeds=(0, 1)):
         for name, kw in FORESTS.items():
             row = out[f"{name}, splits {rs}"] = {}
             for mirror, key in ((False, "msJE"), (True, "msJE, mirror images")):
-                rfr = OffsetForestRegressor(n_estimators, random_state=0, mirror=mirror, **kw)
+                # H(ST) alone: the table compares ensembles and images (the joint pairs have their own)
+                rfr = OffsetForestRegressor(n_estimators, random_state=0, mirror=mirror, joint_pairs=False, **kw)
                 row[key] = mean_sum_joint_error(c.y_test, rfr.fit(c.X_train, c.y_train).predict(c.X_test))
             tagger = baselines.rfr_tagger(n_estimators, random_state=0, **kw).fit(t.X_train, t.tags_train)
             row["tag RMS"] = tag_rms_error(t.tags_test, tagger.predict(t.X_test))

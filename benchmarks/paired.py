@@ -261,8 +261,18 @@ def keraal(figure, out_dir):
     return out
 
 
+#: The forests of the KERAAL table, by column.
+KERAAL_FORESTS = {
+    "mirror=False": {"mirror": False, "joint_pairs": False},
+    "mirror=True": {"mirror": True, "joint_pairs": False},
+    "joint_pairs=True": {"joint_pairs": True},
+}
+
+
 def keraal_correction(pairs, skeleton, trees=30, seeds=3):
-    """Each recording corrected by forests trained on the other two, with and without mirror images.
+    """Each recording corrected by forests trained on the other two: H(ST) alone without and with
+    mirror images (the latter is the default forest here: ``joint_pairs="auto"`` leaves the pairs
+    out of a training set under 2,000 rows), then with the joint pairs forced on.
 
     Mean distance (cm) of the mapped joints to the paired optical ones over
     the good rows; each forest averaged over ``seeds`` random states. Beside
@@ -280,9 +290,9 @@ def keraal_correction(pairs, skeleton, trees=30, seeds=3):
         p = y_test.shape[1]
         constant = known_mean(y_train - X_train[:, :p])
         row = {"input": error(y_test, X_test[:, :p]), "constant": error(y_test, X_test[:, :p] + constant)}
-        for mirror in (False, True):
-            row[f"mirror={mirror}"] = float(np.mean([
-                error(y_test, OffsetForestRegressor(trees, mirror=mirror, skeleton=skeleton, random_state=seed)
+        for name, kw in KERAAL_FORESTS.items():
+            row[name] = float(np.mean([
+                error(y_test, OffsetForestRegressor(trees, skeleton=skeleton, random_state=seed, **kw)
                       .fit(X_train, y_train).predict(X_test))
                 for seed in range(seeds)
             ]))  # fmt: skip
@@ -318,10 +328,11 @@ def markdown(res):
                          + ", ".join(f"{j} {v:.1f}" for j, v in r["residual_cm"].items()))  # fmt: skip
         if res["keraal"].get("correction"):
             lines += ["", "Each recording corrected by a 30-tree forest trained on the other two (cm, 3 seeds):", "",
-                      "| held out | input | per-joint constant | mirror=False | mirror=True |", "|---|---|---|---|---|"]
+                      "| held out | input | per-joint constant | H(ST) | H(ST), mirror images (the default) | + joint pairs |",
+                      "|---|---|---|---|---|---|"]
             for name, r in res["keraal"]["correction"].items():
                 lines.append(f"| {name} | {r['input']:.2f} | {r['constant']:.2f} | {r['mirror=False']:.2f} "
-                             f"| {r['mirror=True']:.2f} |")
+                             f"| {r['mirror=True']:.2f} | {r['joint_pairs=True']:.2f} |")
     return "\n".join(lines) + "\n"
 
 

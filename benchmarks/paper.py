@@ -98,7 +98,7 @@ STEP_SHARE = {
 # ensemble table of docs/results.rst compares the two forests. The paper's corrector also
 # learns from the training pairs alone, without their mirror images.
 PAPER_FOREST = {"ensemble": "random-forest", "bootstrap": True}
-PAPER_RFR = {**PAPER_FOREST, "mirror": False}
+PAPER_RFR = {**PAPER_FOREST, "mirror": False, "joint_pairs": False}
 
 
 # The real-tracker-like table (benchmarks/_real_like.py) runs after the paper's steps;

@@ -37,7 +37,7 @@ from sklearn.base import clone
 from threadpoolctl import threadpool_limits
 
 import skpose
-from skpose import CascadeRegressor, OffsetForestRegressor, SkeletonNormalizer, TemporalSmoother, baselines
+from skpose import CascadeRegressor, OffsetForestRegressor, TemporalSmoother, baselines
 from skpose.datasets import load_paper_splits
 
 from _output import write_results
@@ -239,12 +239,9 @@ def run(quick=False, random_state=0, trees=(10, 20, 30, 50)):
     frames_t, starts_t = t.X_test[:n_frames], np.r_[True, np.diff(t.groups_test[:n_frames]) != 0]
     out = {"stream_ms": {}, "batch_fps": {}, "sklearn_single_frame_ms": {}, "sklearn_batch_fps": {},
            "stream_speedup_vs_sklearn": {}, "batch_ratio_vs_sklearn": {}}
-    features = SkeletonNormalizer().fit(c.X_train)
-    F_test = features.transform(c.X_test)
     # what the model learns from: the training rows and their mirror images (mirror=True, the default)
     X_fit = np.vstack([c.X_train, skpose.mirror_skeletons(c.X_train)])
     y_fit = np.vstack([c.y_train, skpose.mirror_skeletons(c.y_train)])
-    F_fit = features.transform(X_fit)
     D = (y_fit - X_fit[:, :60]) / skpose.skeleton_scale(X_fit)[:, None]
     for T in trees:
         key = str(T)
@@ -252,6 +249,8 @@ def run(quick=False, random_state=0, trees=(10, 20, 30, 50)):
         t0 = time.perf_counter()
         rfr.fit(c.X_train, c.y_train)
         fit_ours = time.perf_counter() - t0
+        # the model's own features (H(ST) and, by default, the joint pairs), computed beforehand
+        F_test, F_fit = rfr.normalizer_.transform(c.X_test), rfr.normalizer_.transform(X_fit)
         # the same scikit-learn forest (ensemble, parameters) on the same features and offsets, unwrapped
         plain = clone(rfr.forest_)
         t0 = time.perf_counter()

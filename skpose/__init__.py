@@ -31,7 +31,8 @@ The method, step by step (paper section and equations -> module):
 * skeleton model, template, stable joints J_S (Sec. 3.2, Fig. 3a) -> ``_skeleton``;
   today's trackers (Kinect v2, Azure Kinect) -> ``_trackers``
 * robust scale lambda(ST) (Eq. 1-2) -> ``_scale``
-* features H(ST), ``SkeletonNormalizer`` (Sec. 3.2) -> ``_normalizer``
+* features H(ST), ``SkeletonNormalizer`` (Sec. 3.2) -> ``_normalizer``; the
+  joint-pair features beside them (hands to each other and to the trunk) -> ``_pairs``
 * offsets D = (GT - ST) / lambda and CT = ST + lambda f (Eq. 3, 6), the RFRA and
   K-SYS targets -> ``_targets``; the offset meta-estimator -> ``_offset``;
   one forest for the skeleton and the tag (Eq. 3-6 with 16) -> ``_posetag``
@@ -96,6 +97,7 @@ from ._leaves import LeafTable
 from ._mirror import mirror_skeletons
 from ._nearest import NearestExemplarRegressor
 from ._normalizer import SkeletonNormalizer, bone_directions
+from ._pairs import DEFAULT_JOINT_PAIRS
 from ._offset import OffsetRegressor
 from ._posetag import PoseTagRegressor
 from ._persist import load, save, trusted_types
@@ -132,6 +134,7 @@ __all__ = [
     "Candidates",
     "CausalStream",
     "CascadeRegressor",
+    "DEFAULT_JOINT_PAIRS",
     "HoltFilter",
     "KINECT20",
     "KINECT25",

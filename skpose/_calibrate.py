@@ -86,9 +86,9 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
 
     On held-out subjects of generated pairs with a real tracker's error
     (``docs/results.rst``, "Per-subject calibration"), ten seconds of a
-    person's frames lower the default forest's limb-joint error by 3.2 %
-    from tracked frames alone, by 16.3 % from paired frames (offset and
-    lengths, the default; 10.5 % for the offset alone, ``bone_lengths="free"``).
+    person's frames lower the default forest's limb-joint error by 3.1 %
+    from tracked frames alone, by 17.3 % from paired frames (offset and
+    lengths, the default; 11.1 % for the offset alone, ``bone_lengths="free"``).
     Calibrate on frames facing the sensor.
 
     Wrap an already fitted corrector in :class:`~sklearn.frozen.FrozenEstimator`
@@ -119,7 +119,7 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
 
         The default takes the lengths with or without ``y``: with paired
         frames, offset and lengths together lower the error on held-out
-        subjects by 16.3 % where the offset alone gives 10.5 %
+        subjects by 17.3 % where the offset alone gives 11.1 %
         (``docs/results.rst``, "Per-subject calibration").
 
         Each is the per-bone median over the frames where the tracker tracked
@@ -134,7 +134,7 @@ class PersonCalibration(SkeletonTargetTagsMixin, RegressorMixin, BaseEstimator):
         hip centre and carries every change down the tree (as
         ``TemporalSmoother(bone_lengths="sequence")`` does). Balanced is the
         more accurate on held-out subjects (``docs/results.rst``,
-        "Per-subject calibration": -3.2 % against +1.3 % from tracked frames
+        "Per-subject calibration": -3.1 % against +1.8 % from tracked frames
         alone); its 20 sweeps cost about 8 ms a call when frames come one at
         a time (the tree walk 0.4 ms), little per frame in a batch.
     %(skeleton)s

@@ -10,6 +10,7 @@ from ._compact import compact_trees, restore_trees
 from ._docs import fill_doc
 from ._leaves import LeafTable
 from ._normalizer import SkeletonNormalizer
+from ._pairs import AUTO_PAIRS_MIN_ROWS
 from ._offset import _BaseOffsetRegressor
 from ._targets import TARGET_CONSTRAINT
 
@@ -95,6 +96,29 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
     sensor_features : bool, str or list of str, default=False
         Also use where the person is relative to the sensor (field of view,
         distance, facing angle, size); see :class:`SkeletonNormalizer`.
+    joint_pairs : bool, "auto" or list of (str, str), default="auto"
+        Also split on the vectors between pairs of joints and their lengths
+        (the hands to each other and to the head, hip and shoulder centre;
+        knees and ankles to each other), over :math:`\\lambda(ST)`:
+        ``True`` the :data:`~skpose.DEFAULT_JOINT_PAIRS`, or the pairs
+        named; ``False`` gives the paper's H(ST) alone. ``"auto"`` uses the
+        default pairs when ``fit`` gets at least ``AUTO_PAIRS_MIN_ROWS``
+        (2,000) rows and the skeleton has their joints (every built-in
+        skeleton does), and none otherwise; ``normalizer_.pair_index_`` says
+        which were used. See :class:`SkeletonNormalizer`. The extra columns
+        need data: trained on 8 generated swings (1,738 rows) they raised the
+        error on new golfers by 1.7 %, on 16 (3,430 rows) they lowered it by
+        1.6 %, on 32 by 2.5 %. On generated golf splits held out from
+        the benchmark (``load_paper_splits(random_state=1)`` and ``2``, 50
+        trees) they lowered RFRCT's msJE by 3.5 % and 3.6 %; on
+        real-tracker-like pairs the default forest's error by 2.6 % (5.37 to
+        5.23 cm) and RFRCT's by 2.9 %. On the three real Kinect v2
+        recordings with optical ground truth, each corrected by a forest of
+        the other two (other exercises, 380 frames), they raised it, by 3 %,
+        25 % and 2 %: features this specific help when the training motions
+        cover the motions corrected, and a corrector of unseen motions is
+        better off with ``joint_pairs=False`` (``docs/results.rst``, "Joint
+        pairs"); ``"auto"`` leaves them out there for the small training set.
     mirror : bool, default=True
         Also learn from the mirror image of every training pair: the scene
         reflected in the sensor's vertical plane, left and right joints
@@ -161,6 +185,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         "ensemble": [StrOptions(set(ENSEMBLES))],
         "include_confidence": ["boolean"],
         "sensor_features": SkeletonNormalizer._parameter_constraints["sensor_features"],
+        "joint_pairs": SkeletonNormalizer._parameter_constraints["joint_pairs"],
         "mirror": ["boolean"],
         "target": TARGET_CONSTRAINT,
     }
@@ -179,6 +204,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         ensemble="extra-trees",
         include_confidence=True,
         sensor_features=False,
+        joint_pairs="auto",
         mirror=True,
         target="offset",
         skeleton="kinect20",
@@ -197,6 +223,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         self.ensemble = ensemble
         self.include_confidence = include_confidence
         self.sensor_features = sensor_features
+        self.joint_pairs = joint_pairs
         self.mirror = mirror
         self.target = target
         self.skeleton = skeleton
@@ -205,9 +232,13 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         self.verbose = verbose
 
     def _fit_regressor(self, batch, D, known=None):
+        pairs = self.joint_pairs
+        # the rows before their mirror images: what the crossover was measured in
+        if isinstance(pairs, str) and len(batch) // (2 if self.mirror else 1) < AUTO_PAIRS_MIN_ROWS:
+            pairs = False
         self.normalizer_ = SkeletonNormalizer(
             skeleton=self.skeleton, include_confidence=self.include_confidence,
-            sensor_features=self.sensor_features,
+            sensor_features=self.sensor_features, joint_pairs=pairs,
         ).fit(batch.X)
         features = self._training_features(batch, D)
         params = {k: getattr(self, k) for k in _FOREST_PARAMS}
@@ -218,7 +249,7 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
 
     def _features(self, batch):
         """What the trees split on: H(ST) of the batch (Sec. 3.2)."""
-        return self.normalizer_._features(batch.rows)
+        return self.normalizer_._features(batch.rows, batch.scale)
 
     def _training_features(self, batch, D):
         # the features of the training rows, given their targets D (a subclass may derive features from them)
@@ -235,9 +266,10 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         return self.forest_.feature_importances_
 
     _derived_attributes = ("leaf_table_",)
-    # files from before ``ensemble`` hold a random forest grown on bootstrap samples, and
-    # files from before ``mirror`` learnt from the training rows alone
-    _defaults_before_it_existed = {"ensemble": "random-forest", "mirror": False}
+    # files from before ``ensemble`` hold a random forest grown on bootstrap samples,
+    # files from before ``mirror`` learnt from the training rows alone, and files from
+    # before ``joint_pairs`` split on H(ST) alone
+    _defaults_before_it_existed = {"ensemble": "random-forest", "mirror": False, "joint_pairs": False}
 
     def _rebuild_derived(self):
         if hasattr(self, "forest_"):

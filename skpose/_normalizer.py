@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
+from sklearn.utils._param_validation import StrOptions
 from sklearn.utils.validation import check_is_fitted
 
 from ._docs import fill_doc
+from ._pairs import pair_columns, pair_feature_names, resolve_joint_pairs
 from ._params import SKELETON, validate_args
 from ._reduce import row_norm
-from ._scale import scale_from_positions
+from ._scale import scale_from_positions, world_unit
 from ._skeleton import get_skeleton
+from ._state import DerivedStateMixin
 from ._validation import check_positions, split_skeleton_rows, validate_skeleton_data
 
 __all__ = ["SkeletonNormalizer", "bone_directions", "SENSOR_FEATURES"]
@@ -117,7 +120,7 @@ def _check_sensor_features(value, sk):
 
 
 @fill_doc
-class SkeletonNormalizer(TransformerMixin, BaseEstimator):
+class SkeletonNormalizer(DerivedStateMixin, TransformerMixin, BaseEstimator):
     """Normalised skeleton coordinates H(ST) (Shen et al. 2012, Sec. 3.2).
 
     Each non-root joint ``j`` becomes the unit vector from its parent,
@@ -151,6 +154,22 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
         (a fixed installation); they hurt when the training set covers few
         placements and the test set is elsewhere, where the forest has to
         extrapolate. See :doc:`/results` for the measured effect.
+    joint_pairs : bool, "auto" or list of (str, str), default=False
+        Append, for each pair of joints ``(a, b)``, the vector from ``a`` to
+        ``b`` and its length, divided by :math:`\\lambda(ST)` (so they keep
+        the invariance of H(ST)), for every skeleton in the row: how far the
+        hands are apart, how close each hand is to the head, the hip and
+        shoulder centre, and the knees and ankles to each other. ``True``
+        means :data:`skpose.DEFAULT_JOINT_PAIRS` (11 pairs, 44 columns a
+        skeleton, in the skeleton's own joint names: the Kinect v2 and Azure
+        Kinect skeletons have them too); ``"auto"`` the same on a skeleton
+        that has all their joints and none on one that has not (a custom
+        skeleton); a list of name pairs chooses others. A bone direction
+        says nothing of where a hand is relative to the other hand, which a
+        tree would have to build from a whole chain of bones; the tracker's
+        worst errors (hands together, a hand before the body) depend on
+        exactly that. :class:`OffsetForestRegressor` uses them by default
+        from 2,000 training rows on (its ``joint_pairs="auto"``).
 
     Attributes
     ----------
@@ -162,6 +181,8 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
         Reference skeletons per row seen in :meth:`fit`.
     sensor_groups_ : tuple of str
         The sensor-relative feature groups appended, in column order.
+    pair_index_ : ndarray of shape (n_pairs, 2)
+        Joint indices of the ``joint_pairs``, in column order.
     feature_names_in_ : ndarray of shape (`n_features_in_`,)
         Input column names, when ``X`` had string column names.
 
@@ -186,18 +207,25 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
     ['sensor_azimuth', 'sensor_elevation', 'sensor_distance', 'facing_sin', 'facing_cos', 'body_scale']
     >>> sensor.transform(X)[0, 77:].round(3).tolist()     # 2.5 m ahead, facing the sensor
     [0.0, 0.0, 2.5, 0.0, 1.0, 1.0]
+    >>> hands = SkeletonNormalizer(joint_pairs=[("HandLeft", "HandRight")]).fit(X)
+    >>> hands.get_feature_names_out()[77:].tolist()
+    ['HandLeft-HandRight_dx', 'HandLeft-HandRight_dy', 'HandLeft-HandRight_dz', 'HandLeft-HandRight_dist']
+    >>> hands.transform(X)[0, 77:].round(3).tolist()      # hands at the sides, lambda = 1 for the template
+    [0.543, 0.0, 0.0, 0.543]
     """
 
     _parameter_constraints = {
         "skeleton": SKELETON,
         "include_confidence": ["boolean"],
         "sensor_features": ["boolean", str, list, tuple],
+        "joint_pairs": ["boolean", StrOptions({"auto"}), list, tuple],
     }
 
-    def __init__(self, skeleton="kinect20", include_confidence=True, sensor_features=False):
+    def __init__(self, skeleton="kinect20", include_confidence=True, sensor_features=False, joint_pairs=False):
         self.skeleton = skeleton
         self.include_confidence = include_confidence
         self.sensor_features = sensor_features
+        self.joint_pairs = joint_pairs
 
     def _validate_rows(self, X, reset):
         X = validate_skeleton_data(self, X, reset=reset, skeleton=self.skeleton_, allow_references=True)
@@ -221,6 +249,7 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
         self._validate_params()
         self.skeleton_ = get_skeleton(self.skeleton)
         self.sensor_groups_ = _check_sensor_features(self.sensor_features, self.skeleton_)
+        self.pair_index_ = resolve_joint_pairs(self.joint_pairs, self.skeleton_)
         rows = self._validate_rows(X, reset=True)
         self.n_references_ = len(rows.references)
         return self
@@ -237,13 +266,15 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
         H : ndarray of shape (n_samples, n_features_out)
             ``3 (J - 1)`` direction columns per skeleton in the row, then ``J``
             confidence columns if ``include_confidence``, then the
-            ``sensor_features`` columns.
+            ``sensor_features`` columns, then ``4 n_pairs`` ``joint_pairs``
+            columns per skeleton in the row.
         """
         check_is_fitted(self)
         rows = self._validate_rows(X, reset=False)
         return self._features(rows)
 
-    def _features(self, rows):
+    def _features(self, rows, scale=None):
+        """H(ST) of split rows; ``scale``, lambda(ST) of the rows when the caller has it."""
         n = rows.positions.shape[0]
         blocks = [_directions(p, self.skeleton_).reshape(n, -1) for p in (rows.positions, *rows.references)]
         if self.include_confidence:
@@ -251,7 +282,14 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
         groups = getattr(self, "sensor_groups_", ())
         if groups:
             blocks.append(_sensor_columns(rows.positions, self.skeleton_, groups))
-        return np.hstack(blocks)
+        pairs = getattr(self, "pair_index_", None)
+        if pairs is not None and len(pairs):
+            # every skeleton of the row over the input's scale, the unit of the offsets (Eq. 3)
+            if scale is None:
+                scale = scale_from_positions(rows.positions, self.skeleton_)
+            scale = world_unit(scale)
+            blocks += [pair_columns(p, scale, pairs[:, 0], pairs[:, 1]) for p in (rows.positions, *rows.references)]
+        return np.concatenate(blocks, axis=1)
 
     def get_feature_names_out(self, input_features=None):
         """Readable output names such as ``"ElbowLeft_dx"`` and ``"HandRight_conf"``.
@@ -276,6 +314,10 @@ class SkeletonNormalizer(TransformerMixin, BaseEstimator):
         for group in getattr(self, "sensor_groups_", ()):
             cols = SENSOR_FEATURES[group]
             names += list(cols) if cols else [f"{sk.joint_names[j]}_rel_depth" for j in sk.bones]
+        pairs = getattr(self, "pair_index_", None)
+        if pairs is not None and len(pairs):
+            for k in range(1 + self.n_references_):
+                names += pair_feature_names(sk, pairs, "" if k == 0 else f"ref{k}_")
         return np.asarray(names, dtype=object)
 
     def __sklearn_tags__(self):

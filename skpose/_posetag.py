@@ -75,6 +75,10 @@ class PoseTagRegressor(OffsetForestRegressor):
     cv : int, cross-validation generator or iterable, default=3
         Folds of those out-of-fold tags (``tag_feature=True`` only); an int
         means that many folds by sequence, see :class:`CascadeRegressor`.
+    joint_pairs : bool or list of (str, str), default=False
+        Also split on the joint-pair vectors and lengths, as
+        :class:`OffsetForestRegressor` does by default. Off here until
+        measured on the joint model's tags.
     mirror : bool, default=False
         Also learn from mirror images of the training pairs, as
         :class:`OffsetForestRegressor` does by default. Off here: the mirror
@@ -152,6 +156,7 @@ include_confidence, sensor_features, target, n_jobs, random_state, verbose
         ensemble="extra-trees",
         include_confidence=True,
         sensor_features=False,
+        joint_pairs=False,
         mirror=False,
         target="offset",
         skeleton="kinect20",
@@ -163,7 +168,7 @@ include_confidence, sensor_features, target, n_jobs, random_state, verbose
             n_estimators, criterion=criterion, max_depth=max_depth, min_samples_split=min_samples_split,
             min_samples_leaf=min_samples_leaf, max_features=max_features, max_samples=max_samples,
             bootstrap=bootstrap, ensemble=ensemble, include_confidence=include_confidence,
-            sensor_features=sensor_features, mirror=mirror, target=target, skeleton=skeleton, n_jobs=n_jobs,
+            sensor_features=sensor_features, joint_pairs=joint_pairs, mirror=mirror, target=target, skeleton=skeleton, n_jobs=n_jobs,
             random_state=random_state, verbose=verbose,
         )
         self.tag_weight = tag_weight

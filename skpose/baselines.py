@@ -73,7 +73,7 @@ def rfr_regressor(n_estimators=50, min_samples_leaf=5, random_state=None, skelet
     """RFR: the paper's random forest on offsets (Eq. 3-6); ``n_jobs`` fits the trees in parallel."""
     return OffsetForestRegressor(
         n_estimators, min_samples_leaf=min_samples_leaf, random_state=random_state, skeleton=skeleton,
-        n_jobs=n_jobs, ensemble="random-forest", bootstrap=True, mirror=False,
+        n_jobs=n_jobs, ensemble="random-forest", bootstrap=True, mirror=False, joint_pairs=False,
     )
 
 
@@ -82,7 +82,7 @@ def rfra_regressor(n_estimators=50, min_samples_leaf=5, random_state=None, skele
     return OffsetForestRegressor(
         n_estimators, min_samples_leaf=min_samples_leaf, target="absolute",
         random_state=random_state, skeleton=skeleton, n_jobs=n_jobs, ensemble="random-forest", bootstrap=True,
-        mirror=False,
+        mirror=False, joint_pairs=False,
     )
 
 

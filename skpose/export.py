@@ -1,7 +1,8 @@
 """Export fitted correctors and taggers to ONNX, for C++, C# or Unity hosts (``pip install 'skpose[onnx]'``).
 
 :func:`to_onnx` builds one graph with the ``onnx`` helper API alone: the
-features H(ST) (bone directions, then confidences), the scale lambda(ST) of
+features H(ST) (bone directions, confidences, then the joint-pair vectors and
+lengths), the scale lambda(ST) of
 Eq. 1-2 with its 3-sigma rule, each forest as an ``ai.onnx.ml``
 ``TreeEnsembleRegressor`` made directly from scikit-learn's trees, and
 Eq. 6 (Eq. 11-12 for a cascade). Every runtime with the ``ai.onnx.ml``
@@ -40,7 +41,7 @@ _IR_VERSION = 8  # the IR of opset 18, so that older runtimes read the file
 _FLOAT, _DOUBLE, _INT64 = 1, 11, 7  # onnx.TensorProto element types
 # What SkeletonNormalizer's features are made of; any other parameter (a new
 # kind of feature) is refused rather than exported wrongly.
-_NORMALIZER_PARAMS = {"skeleton", "include_confidence"}
+_NORMALIZER_PARAMS = {"skeleton", "include_confidence", "joint_pairs"}
 
 
 class _Graph:
@@ -111,6 +112,14 @@ def _scale(g, P, sk):
     return g.op("Where", fallback, g.reshape(mean, [-1]), robust, hint="scale")
 
 
+def _pairs(g, P, pairs, lam3):
+    """skpose._pairs.pair_columns: per pair the vector over lambda, then its length."""
+    vec = g.op("Div", g.op("Sub", g.op("Gather", P, g.ints(pairs[:, 1]), axis=1),
+                           g.op("Gather", P, g.ints(pairs[:, 0]), axis=1)), lam3)
+    length = g.op("Sqrt", g.reduce("ReduceSum", g.op("Mul", vec, vec), -1))
+    return g.op("Concat", g.reshape(vec, [-1, 3 * len(pairs)]), length, axis=1)
+
+
 class _Rows:
     """The input rows split as skpose reads them: positions ST (n, J, 3) and confidences (n, J)."""
 
@@ -128,8 +137,11 @@ class _Rows:
             self.conf = g.op("Expand", g.const(np.ones((1, J))), g.op("Concat", n, g.ints([J]), axis=0))
 
 
-def _features(g, rows, normalizer, refs, n_expected):
-    """H(ST) as SkeletonNormalizer._features, rounded to float32 as the trees see it, held in double."""
+def _features(g, rows, normalizer, refs, n_expected, scale):
+    """H(ST) as SkeletonNormalizer._features, rounded to float32 as the trees see it, held in double.
+
+    ``scale`` is the graph's lambda(ST), shape (n,).
+    """
     from ._normalizer import SkeletonNormalizer
 
     unknown = set(normalizer.get_params()) - _NORMALIZER_PARAMS - {"sensor_features"}
@@ -146,6 +158,13 @@ def _features(g, rows, normalizer, refs, n_expected):
     if normalizer.include_confidence:
         blocks.append(rows.conf)
         n_features += sk.n_joints
+    pairs = getattr(normalizer, "pair_index_", None)
+    if pairs is not None and len(pairs):
+        # over world_unit(lambda), as the normalizer: 1 where the scale is 0
+        unit = g.op("Where", g.op("Greater", scale, g.const(0.0)), scale, g.const(1.0))
+        lam3 = g.reshape(unit, [-1, 1, 1])
+        blocks += [_pairs(g, P, pairs, lam3) for P in (rows.P, *refs)]
+        n_features += 4 * len(pairs) * (1 + len(refs))
     if n_features != n_expected:
         raise NotImplementedError(f"the forest takes {n_expected} features, the exported H(ST) has {n_features}.")
     H = g.op("Concat", *blocks, axis=1)
@@ -240,7 +259,7 @@ def _corrector(g, model, candidates):
     for k, layer in enumerate(layers):
         refs = [] if k == 0 else [g.reshape(current, [-1, sk.n_joints, 3])]
         trees = _trees(layer.forest_)
-        F = _features(g, rows, layer.normalizer_, refs, layer.forest_.n_features_in_)
+        F = _features(g, rows, layer.normalizer_, refs, layer.forest_.n_features_in_, scale)
         per = g.op("Cast", _per_tree(g, F, trees, layer.leaf_table_.values), to=_DOUBLE)
         # the mean in double, as predict: a float32 mean (off by ~1e-7 of lambda) would move
         # the next layer's features H(CT) enough to send a frame down another branch
@@ -275,7 +294,7 @@ def _tagger(g, pipeline, candidates):
         raise NotImplementedError("a normalizer fitted on rows with reference skeletons does not export.")
     trees = _trees(forest)
     rows = _Rows(g, norm.skeleton_, pipeline.n_features_in_)
-    F = _features(g, rows, norm, [], forest.n_features_in_)
+    F = _features(g, rows, norm, [], forest.n_features_in_, _scale(g, rows.P, norm.skeleton_))
     values = _forest_values(forest, trees)
     per = _per_tree(g, F, trees, values)
     mean = g.reduce("ReduceMean", per, 1)

@@ -15,8 +15,8 @@ from skpose.datasets import load_paper_splits
 from skpose.metrics import mean_sum_joint_error, tag_rms_error
 
 GRID = {"bandwidth": [0.03, 0.3, 1.0], "alpha": [0.3, 0.5]}
-# The paper's corrector, as benchmarks/paper.py grows it whatever the defaults (ensemble, mirror images)
-PAPER_FOREST = {"ensemble": "random-forest", "bootstrap": True, "mirror": False}
+# The paper's corrector, as benchmarks/paper.py grows it whatever the defaults (ensemble, mirror images, joint pairs)
+PAPER_FOREST = {"ensemble": "random-forest", "bootstrap": True, "mirror": False, "joint_pairs": False}
 
 
 @pytest.fixture(scope="module")

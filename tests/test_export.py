@@ -35,7 +35,9 @@ def _onnx():
     OffsetForestRegressor(5, random_state=0),
     OffsetForestRegressor(5, ensemble="extra-trees", random_state=0),
     CascadeRegressor(OffsetForestRegressor(5, random_state=0), cv=2, learning_rate=0.5),
-], ids=["RFR", "extra-trees", "RFRC"])
+    # the training set here is below joint_pairs="auto"'s 2,000 rows: the pairs forced on
+    CascadeRegressor(OffsetForestRegressor(5, joint_pairs=True, random_state=0), cv=2, learning_rate=0.5),
+], ids=["RFR", "extra-trees", "RFRC", "RFRC with joint pairs"])
 def test_corrected_and_candidates_match_predict(model):
     model.fit(TRAIN.X, TRAIN.y, **({"groups": TRAIN.groups} if isinstance(model, CascadeRegressor) else {}))
     out = _run(to_onnx(model, candidates=True))
@@ -48,6 +50,12 @@ def test_corrected_and_candidates_match_predict(model):
         model.fit(TRAIN.X[:, :60], TRAIN.y)
         np.testing.assert_allclose(_run(to_onnx(model), X32[:, :60])["corrected"], model.predict(X[:, :60]),
                                    rtol=0, atol=1e-5)
+
+
+def test_a_tagger_on_joint_pairs_matches_predict():
+    tagger = make_pipeline(SkeletonNormalizer(joint_pairs=True), ExtraTreesRegressor(5, random_state=0))
+    tagger.fit(TRAIN.X, TRAIN.tags)
+    np.testing.assert_allclose(_run(to_onnx(tagger))["tags"][:, 0], tagger.predict(X), rtol=0, atol=1e-6)
 
 
 def test_tagger_frozen_and_smoother_metadata():
