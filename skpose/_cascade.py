@@ -10,6 +10,7 @@ from sklearn.utils._param_validation import HasMethods, Interval
 
 from ._candidates import Candidates
 from ._folds import out_of_fold_predict, sequence_cv
+from ._pairs import fold_estimator
 from ._forest import default_estimator
 from ._offset import _BaseOffsetRegressor
 from ._posetag import predicts_tag
@@ -193,7 +194,8 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
                     if cv is None:
                         step = est.predict(Xi)
                     else:
-                        step = out_of_fold_predict(base, Xi, y, groups, cv, n_jobs=self.n_jobs)
+                        step = out_of_fold_predict(fold_estimator(base, len(X)), Xi, y, groups, cv,
+                                                   n_jobs=self.n_jobs)
                 current = self._shrink(current, step)
         return self
 
@@ -210,7 +212,8 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
         # A splitter or a list of splits was made for the whole X (a list indexes it, a GroupKFold
         # may want more sequences than the subset has): on the subset, as many folds by sequence.
         inner = self.cv if isinstance(self.cv, Integral) else cv.get_n_splits(X, y, groups)
-        probe = clone(self).set_params(cv=inner, check_layers=False, verbose=0)
+        probe = clone(self).set_params(cv=inner, check_layers=False, verbose=0,
+                                       estimator=fold_estimator(self._base(), len(X)))
         with timed("CascadeRegressor", "(check_layers) fit without the first fold", self.verbose):
             probe.fit(X[train], y[train], groups=None if groups is None else groups[train])
         return np.array([_mean_joint_error(y[held], stage) for stage in probe.staged_predict(X[held])])

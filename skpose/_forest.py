@@ -105,7 +105,9 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         default pairs when ``fit`` gets at least ``AUTO_PAIRS_MIN_ROWS``
         (2,000) rows and the skeleton has their joints (every built-in
         skeleton does), and none otherwise; ``normalizer_.pair_index_`` says
-        which were used. See :class:`SkeletonNormalizer`. The extra columns
+        which were used. The folds a cascade or a smoother fits in place of
+        the whole fit (out-of-fold layer inputs, the layer and bandwidth
+        checks) decide as the whole fit does, not on their own fewer rows. See :class:`SkeletonNormalizer`. The extra columns
         need data: trained on 8 generated swings (1,738 rows) they raised the
         error on new golfers by 1.7 %, on 16 (3,430 rows) they lowered it by
         1.6 %, on 32 by 2.5 %. On generated golf splits held out from

@@ -24,6 +24,7 @@ from ._candidates import _unwrap, candidate_source
 from ._causal import SequenceModelMixin, negated_error, run_causal, warn_if_unrouted
 from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smooth_offline
 from ._folds import out_of_fold_apply, sequence_cv
+from ._pairs import fold_estimator
 from ._forest import default_estimator
 from ._posetag import predicts_tag
 from ._scale import world_unit
@@ -377,7 +378,8 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         if isinstance(base, FrozenEstimator):
             return self._candidates(X)
         return out_of_fold_apply(
-            base, X, y, groups, sequence_cv(2, groups), params, n_jobs=self.n_jobs, apply=_fold_candidates
+            fold_estimator(base, len(X)), X, y, groups, sequence_cv(2, groups), params, n_jobs=self.n_jobs,
+            apply=_fold_candidates,
         )
 
     def _run_with(self, C, scale, groups, bandwidth, alpha):

@@ -5,6 +5,8 @@ import pickle
 import numpy as np
 import pytest
 from sklearn.base import clone
+from sklearn.ensemble import ExtraTreesRegressor
+from sklearn.pipeline import make_pipeline
 
 from skpose import (
     AZURE32,
@@ -15,11 +17,12 @@ from skpose import (
     OffsetForestRegressor,
     Skeleton,
     SkeletonNormalizer,
+    TemporalSmoother,
     flatten_skeleton,
     mirror_skeletons,
     skeleton_scale,
 )
-from skpose._pairs import AUTO_PAIRS_MIN_ROWS
+from skpose._pairs import AUTO_PAIRS_MIN_ROWS, fold_estimator
 from skpose.datasets import make_swings
 from skpose.metrics import mean_sum_joint_error
 
@@ -189,3 +192,30 @@ def test_a_model_with_pairs_round_trips_through_skops(swings, tmp_path):
     loaded = skpose.load(tmp_path / "pairs.skops")
     np.testing.assert_array_equal(loaded.normalizer_.pair_index_, model.normalizer_.pair_index_)
     np.testing.assert_array_equal(loaded.predict(swings.X), model.predict(swings.X))
+
+
+def test_a_fold_standing_for_the_whole_fit_decides_auto_on_the_whole_fits_rows(swings):
+    X, y = np.vstack([swings.X] * 3), np.vstack([swings.y] * 3)
+    half = slice(0, len(X) // 2)
+    assert len(X) // 2 < AUTO_PAIRS_MIN_ROWS <= len(X)
+    model = OffsetForestRegressor(3, random_state=0)
+    whole = clone(model).fit(X, y)
+    alone = clone(model).fit(X[half], y[half])
+    fold = fold_estimator(model, len(X)).fit(X[half], y[half])
+    assert len(alone.normalizer_.pair_index_) == 0
+    np.testing.assert_array_equal(fold.normalizer_.pair_index_, whole.normalizer_.pair_index_)
+    assert fold_estimator(model, len(X) // 2).get_params()["joint_pairs"] is False
+
+
+def test_fold_estimator_reaches_nested_forests_and_leaves_everything_else():
+    nested = TemporalSmoother(CascadeRegressor(OffsetForestRegressor(3)))
+    decided = fold_estimator(nested, AUTO_PAIRS_MIN_ROWS).get_params()["estimator__estimator__joint_pairs"]
+    assert [tuple(p) for p in decided] == list(DEFAULT_JOINT_PAIRS)
+    assert nested.get_params()["estimator__estimator__joint_pairs"] == "auto"  # a clone was changed, not it
+    for fixed in (OffsetForestRegressor(3, joint_pairs=False), OffsetForestRegressor(3, joint_pairs=True)):
+        assert fold_estimator(fixed, 10_000) is fixed
+    tagger = make_pipeline(SkeletonNormalizer(joint_pairs="auto"), ExtraTreesRegressor(3))
+    assert fold_estimator(tagger, 10) is tagger  # the normalizer's "auto" counts no rows
+    template = np.array([[0, 0, 0], [0.1, 0.5, 0], [-0.1, 0.5, 0]], dtype=float)
+    sk = Skeleton("tripod2", ["root", "aLeft", "aRight"], [-1, 0, 0], template, ["aLeft", "aRight"])
+    assert fold_estimator(OffsetForestRegressor(3, skeleton=sk), 10_000).get_params()["joint_pairs"] is False
