@@ -12,7 +12,7 @@ from ._candidates import Candidates
 from ._folds import out_of_fold_predict, sequence_cv
 from ._pairs import fold_estimator
 from ._forest import default_estimator
-from ._offset import _BaseOffsetRegressor
+from ._offset import _BaseOffsetRegressor, _SkeletonInput
 from ._posetag import predicts_tag
 from ._state import DerivedStateMixin
 from ._targets import SkeletonTargetTagsMixin
@@ -228,10 +228,17 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
         check_fitted(self)
         return validate_skeleton_data(self, X, reset=False, skeleton=self.estimators_[0].skeleton_)
 
-    def _run(self, X, layers):
-        current = None
+    def _layer_batch(self, X, current, scale):
+        """Layer input of validated rows ``X`` (the layers skip validating it again), with ST's scale."""
+        return _SkeletonInput(self._layer_input(X, current), self.estimators_[0].skeleton_, scale)
+
+    def _run(self, X, layers, first=None):
+        """CT of each layer in turn; ``first``, the first layer's batch when the caller made it."""
+        current, scale = None, None
         for est in layers:
-            current = self._shrink(current, est.predict(self._layer_input(X, current)))
+            batch = first if current is None and first is not None else self._layer_batch(X, current, scale)
+            scale = batch.scale
+            current = self._shrink(current, est._predict_batch(batch))
             yield current
 
     def staged_predict(self, X):
@@ -275,10 +282,12 @@ class CascadeRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, RegressorMixi
         scale : ndarray of shape (n_samples,)
         """
         X = self._validated(X)
+        first = self._layer_batch(X, None, None)
         current = None
-        for current in self._run(X, self.estimators_[:-1]):
+        for current in self._run(X, self.estimators_[:-1], first):
             pass
-        values, scale = self.estimators_[-1].predict_candidates(self._layer_input(X, current))
+        last = first if current is None else self._layer_batch(X, current, first.scale)
+        values, scale = self.estimators_[-1]._candidates_batch(last)
         if current is not None and self.learning_rate != 1.0:
             values = current[:, None, :] + self.learning_rate * (values - current[:, None, :])
         return Candidates(values, scale)

@@ -64,10 +64,11 @@ class _SkeletonInput:
 
     __slots__ = ("X", "rows", "scale", "reference")
 
-    def __init__(self, X, skeleton):
+    def __init__(self, X, skeleton, scale=None):
         self.X = X
         self.rows = split_skeleton_rows(X, skeleton, allow_references=True)
-        self.scale = scale_from_positions(self.rows.positions, skeleton)
+        # a cascade's later layers pass the scale of layer 1: the same ST, computed once
+        self.scale = scale_from_positions(self.rows.positions, skeleton) if scale is None else scale
         # A cascade's later layers append their current estimate CT^(i); offsets
         # are taken from it (Eq. 10), the scale always from ST.
         refs = self.rows.references
@@ -214,7 +215,10 @@ class _BaseOffsetRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, Regressor
         -------
         y_pred : ndarray of shape (n_samples, 60)
         """
-        batch = self._batch(X)
+        return self._predict_batch(self._batch(X))
+
+    def _predict_batch(self, batch):
+        """:meth:`predict` of a validated batch (a cascade's layers: the cascade validated the rows)."""
         return self._decode(batch, np.asarray(self._regress(batch), dtype=np.float64))
 
     def predict_candidates(self, X):
@@ -231,7 +235,10 @@ class _BaseOffsetRegressor(DerivedStateMixin, SkeletonTargetTagsMixin, Regressor
         scale : ndarray of shape (n_samples,)
             :math:`\\lambda(ST)`, the factor from normalised to world units.
         """
-        batch = self._batch(X)
+        return self._candidates_batch(self._batch(X))
+
+    def _candidates_batch(self, batch):
+        """:meth:`predict_candidates` of a validated batch."""
         return Candidates(self._decode(batch, np.asarray(self._regress_candidates(batch))), batch.scale)
 
     def log_density(self, X, y_candidate, bandwidth):
