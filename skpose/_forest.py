@@ -107,8 +107,9 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         skeleton does), and none otherwise; ``normalizer_.pair_index_`` says
         which were used. The folds a cascade or a smoother fits in place of
         the whole fit (out-of-fold layer inputs, the layer and bandwidth
-        checks) decide as the whole fit does, not on their own fewer rows. See :class:`SkeletonNormalizer`. The extra columns
-        need data: trained on 8 generated swings (1,738 rows) they raised the
+        checks) decide as the whole fit does, not on their own fewer rows.
+        See :class:`SkeletonNormalizer`. The extra columns need data:
+        trained on 8 generated swings (1,738 rows) they raised the
         error on new golfers by 1.7 %, on 16 (3,430 rows) they lowered it by
         1.6 %, on 32 by 2.5 %. On generated golf splits held out from
         the benchmark (``load_paper_splits(random_state=1)`` and ``2``, 50

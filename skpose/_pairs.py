@@ -86,7 +86,7 @@ def resolve_joint_pairs(value, sk):
                          f"got {value!r}.")
     out = []
     for pair in pairs:
-        if isinstance(pair, str) or len(pair) != 2 or not all(isinstance(name, str) for name in pair):
+        if not isinstance(pair, (tuple, list)) or len(pair) != 2 or not all(isinstance(n, str) for n in pair):
             raise ValueError(f"joint_pairs must hold (joint, joint) name pairs, got {pair!r}.")
         index = [_index(sk, name, default) for name in pair]
         missing = [name for name, i in zip(pair, index) if i is None]

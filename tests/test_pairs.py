@@ -118,6 +118,7 @@ def test_a_custom_skeleton_gets_no_default_pairs_with_auto_and_a_clear_error_wit
         ([("HandLeft", "HandRight", "Head")], "name pairs"),
         (["HandLeft"], "name pairs"),
         ([(3, 4)], "name pairs"),
+        ([3], "name pairs"),
         ([], "joint_pairs must be"),
     ],
 )
