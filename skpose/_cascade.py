@@ -10,8 +10,7 @@ from sklearn.utils._param_validation import HasMethods, Interval
 
 from ._candidates import Candidates
 from ._folds import out_of_fold_predict, sequence_cv
-from ._pairs import fold_estimator
-from ._forest import default_estimator
+from ._forest import default_estimator, fold_estimator
 from ._offset import _BaseOffsetRegressor, _SkeletonInput
 from ._posetag import predicts_tag
 from ._state import DerivedStateMixin

@@ -10,11 +10,12 @@ from ._compact import compact_trees, restore_trees
 from ._docs import fill_doc
 from ._leaves import LeafTable
 from ._normalizer import SkeletonNormalizer
-from ._pairs import AUTO_PAIRS_MIN_ROWS
+from ._pairs import AUTO_PAIRS_MIN_ROWS, resolve_joint_pairs
+from ._skeleton import get_skeleton
 from ._offset import _BaseOffsetRegressor
 from ._targets import TARGET_CONSTRAINT
 
-__all__ = ["OffsetForestRegressor", "default_estimator"]
+__all__ = ["OffsetForestRegressor", "default_estimator", "fold_estimator"]
 
 _FOREST_PARAMS = (
     "n_estimators",
@@ -235,10 +236,8 @@ class OffsetForestRegressor(_BaseOffsetRegressor):
         self.verbose = verbose
 
     def _fit_regressor(self, batch, D, known=None):
-        pairs = self.joint_pairs
         # the rows before their mirror images: what the crossover was measured in
-        if isinstance(pairs, str) and len(batch) // (2 if self.mirror else 1) < AUTO_PAIRS_MIN_ROWS:
-            pairs = False
+        pairs = _pairs_for_rows(self.joint_pairs, len(batch) // (2 if self.mirror else 1))
         self.normalizer_ = SkeletonNormalizer(
             skeleton=self.skeleton, include_confidence=self.include_confidence,
             sensor_features=self.sensor_features, joint_pairs=pairs,
@@ -342,6 +341,43 @@ def known_leaf_means(forest, features, D, known, min_known=None):
         value[np.ix_(used, partial, [0])] = node_value[used][..., None]
         if not np.allclose(t.value[used][:, partial, 0], node_value[used]):
             raise RuntimeError("scikit-learn's tree values are not writable in place; cannot apply NaN targets.")
+
+
+def _pairs_for_rows(joint_pairs, n_rows):
+    """``joint_pairs`` as a fit on ``n_rows`` rows takes it: ``"auto"`` below AUTO_PAIRS_MIN_ROWS is False.
+
+    Otherwise unchanged: the normalizer resolves ``"auto"`` against the skeleton.
+    """
+    return False if isinstance(joint_pairs, str) and n_rows < AUTO_PAIRS_MIN_ROWS else joint_pairs
+
+
+def fold_estimator(estimator, n_rows):
+    """``estimator`` for a fold that stands for a fit on ``n_rows`` rows: its ``"auto"`` pairs decided.
+
+    ``joint_pairs="auto"`` decides on the rows a forest is fitted on. A
+    model fitted on part of them in place of the whole fit (a cascade's
+    out-of-fold layer inputs and its layer check, a smoother's check of its
+    bandwidth) would then decide on fewer rows and could lack the pairs the
+    whole fit has. Every offset forest's ``"auto"`` in ``estimator``
+    (nested ones too) becomes what ``n_rows`` rows give: the pairs by name,
+    or ``False``. Returns ``estimator`` itself when it has no such ``"auto"``.
+    """
+    from sklearn.base import clone
+
+    params = estimator.get_params(deep=True) if hasattr(estimator, "get_params") else {}
+    decided = {}
+    for key, value in params.items():
+        if key.rsplit("__", 1)[-1] != "joint_pairs" or not (isinstance(value, str) and value == "auto"):
+            continue
+        owner = params[key[: -len("__joint_pairs")]] if "__" in key else estimator
+        if not isinstance(owner, OffsetForestRegressor):  # a SkeletonNormalizer's "auto" counts no rows
+            continue
+        pairs = []
+        if _pairs_for_rows(value, n_rows) is not False:
+            sk = get_skeleton(owner.skeleton)
+            pairs = [(sk.joint_names[a], sk.joint_names[b]) for a, b in resolve_joint_pairs(value, sk)]
+        decided[key] = pairs or False
+    return clone(estimator).set_params(**decided) if decided else estimator
 
 
 def default_estimator(estimator):

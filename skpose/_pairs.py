@@ -15,10 +15,8 @@ from __future__ import annotations
 import numpy as np
 
 from ._reduce import row_norm
-from ._skeleton import get_skeleton
 
-__all__ = ["AUTO_PAIRS_MIN_ROWS", "DEFAULT_JOINT_PAIRS", "fold_estimator", "resolve_joint_pairs", "pair_columns",
-           "pair_feature_names"]
+__all__ = ["AUTO_PAIRS_MIN_ROWS", "DEFAULT_JOINT_PAIRS", "resolve_joint_pairs", "pair_columns", "pair_feature_names"]
 
 #: Fewest training rows for which the offset forests' ``joint_pairs="auto"`` uses the pairs:
 #: measured on generated golf swings (20 trees), they cost 1.7 % at 1,738 rows and gained
@@ -98,39 +96,6 @@ def resolve_joint_pairs(value, sk):
             raise ValueError(f"joint_pairs: {pair!r} pairs a joint with itself.")
         out.append(index)
     return np.asarray(out, dtype=np.intp)
-
-
-def fold_estimator(estimator, n_rows):
-    """``estimator`` for a fold that stands for a fit on ``n_rows`` rows: its ``"auto"`` pairs decided.
-
-    ``joint_pairs="auto"`` decides on the rows a forest is fitted on. A
-    model fitted on part of them in place of the whole fit (a cascade's
-    out-of-fold layer inputs and its layer check, a smoother's check of its
-    bandwidth) would then decide on fewer rows and could lack the pairs the
-    whole fit has. Every offset forest's ``"auto"`` in ``estimator``
-    (nested ones too) becomes what ``n_rows`` rows give: the pairs by name,
-    or ``False``. Returns ``estimator`` itself when it has no such ``"auto"``.
-    """
-    from ._forest import OffsetForestRegressor  # imports this module
-
-    params = estimator.get_params(deep=True) if hasattr(estimator, "get_params") else {}
-    decided = {}
-    for key, value in params.items():
-        if key.rsplit("__", 1)[-1] != "joint_pairs" or not (isinstance(value, str) and value == "auto"):
-            continue
-        owner = params[key[: -len("__joint_pairs")]] if "__" in key else estimator
-        if not isinstance(owner, OffsetForestRegressor):  # a SkeletonNormalizer's "auto" counts no rows
-            continue
-        pairs = ()
-        if n_rows >= AUTO_PAIRS_MIN_ROWS:
-            sk = get_skeleton(params.get(key[: -len("joint_pairs")] + "skeleton", "kinect20"))
-            pairs = [(sk.joint_names[a], sk.joint_names[b]) for a, b in resolve_joint_pairs("auto", sk)]
-        decided[key] = list(pairs) or False
-    if not decided:
-        return estimator
-    from sklearn.base import clone
-
-    return clone(estimator).set_params(**decided)
 
 
 def pair_columns(positions, scale, first, second):

@@ -24,8 +24,7 @@ from ._candidates import _unwrap, candidate_source
 from ._causal import SequenceModelMixin, negated_error, run_causal, warn_if_unrouted
 from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smooth_offline
 from ._folds import out_of_fold_apply, sequence_cv
-from ._pairs import fold_estimator
-from ._forest import default_estimator
+from ._forest import default_estimator, fold_estimator
 from ._posetag import predicts_tag
 from ._scale import world_unit
 from ._state import DerivedStateMixin

@@ -137,10 +137,11 @@ class _Rows:
             self.conf = g.op("Expand", g.const(np.ones((1, J))), g.op("Concat", n, g.ints([J]), axis=0))
 
 
-def _features(g, rows, normalizer, refs, n_expected, scale):
+def _features(g, rows, normalizer, refs, n_expected, scale=None):
     """H(ST) as SkeletonNormalizer._features, rounded to float32 as the trees see it, held in double.
 
-    ``scale`` is the graph's lambda(ST), shape (n,).
+    ``scale``: the graph's lambda(ST), shape (n,), when it has one (the
+    joint pairs need it; without it they get their own).
     """
     from ._normalizer import SkeletonNormalizer
 
@@ -160,6 +161,8 @@ def _features(g, rows, normalizer, refs, n_expected, scale):
         n_features += sk.n_joints
     pairs = getattr(normalizer, "pair_index_", None)
     if pairs is not None and len(pairs):
+        if scale is None:
+            scale = _scale(g, rows.P, sk)
         # over world_unit(lambda), as the normalizer: 1 where the scale is 0
         unit = g.op("Where", g.op("Greater", scale, g.const(0.0)), scale, g.const(1.0))
         lam3 = g.reshape(unit, [-1, 1, 1])
@@ -294,7 +297,7 @@ def _tagger(g, pipeline, candidates):
         raise NotImplementedError("a normalizer fitted on rows with reference skeletons does not export.")
     trees = _trees(forest)
     rows = _Rows(g, norm.skeleton_, pipeline.n_features_in_)
-    F = _features(g, rows, norm, [], forest.n_features_in_, _scale(g, rows.P, norm.skeleton_))
+    F = _features(g, rows, norm, [], forest.n_features_in_)
     values = _forest_values(forest, trees)
     per = _per_tree(g, F, trees, values)
     mean = g.reduce("ReduceMean", per, 1)

@@ -22,7 +22,8 @@ from skpose import (
     mirror_skeletons,
     skeleton_scale,
 )
-from skpose._pairs import AUTO_PAIRS_MIN_ROWS, fold_estimator
+from skpose._forest import fold_estimator
+from skpose._pairs import AUTO_PAIRS_MIN_ROWS
 from skpose.datasets import make_swings
 from skpose.metrics import mean_sum_joint_error
 
