@@ -2,7 +2,10 @@
 
 Baselines for the learned temporal constraint. Both smooth each joint of a
 skeleton stream, causally; they learn nothing. Given ``estimator``, they
-smooth that model's corrected skeletons instead of the raw input.
+smooth that model's corrected skeletons instead of the raw input. A causal
+sequence model there (a :class:`~skpose.TemporalSmoother`) runs frame by frame
+inside the filter, its state carried beside the filter's, so ``groups`` keeps
+its sequences apart and ``stream()`` equals ``predict``.
 """
 
 from __future__ import annotations
@@ -12,19 +15,21 @@ from numbers import Real
 import numpy as np
 from sklearn.base import BaseEstimator, RegressorMixin, clone
 from sklearn.utils._param_validation import HasMethods, Interval
+from sklearn.utils.validation import has_fit_parameter
 
+from ._candidates import _unwrap
 from ._causal import SequenceModelMixin
 from ._docs import fill_doc
 from ._params import SKELETON
 from ._reduce import row_sum
 from ._skeleton import get_skeleton
-from ._validation import split_skeleton_rows, validate_skeleton_data
+from ._validation import check_groups, split_skeleton_rows, validate_skeleton_data
 
 __all__ = ["OneEuroFilter", "HoltFilter"]
 
 
 class _JointFilter(SequenceModelMixin, RegressorMixin, BaseEstimator):
-    """Fit/prepare shared by the joint filters; subclasses define _start/_next."""
+    """Fit/prepare shared by the joint filters; subclasses define _first/_step and _n_state."""
 
     _parameter_constraints = {
         "estimator": [HasMethods(["fit", "predict"]), None],
@@ -40,7 +45,8 @@ class _JointFilter(SequenceModelMixin, RegressorMixin, BaseEstimator):
         y : array-like of shape (n_samples, 60), default=None
             Needed only when ``estimator`` is given.
         groups : array-like of shape (n_samples,), default=None
-            Unused; accepted so the filter composes like the other sequence models.
+            Sequence id of each row, passed to ``estimator``'s ``fit`` when it
+            takes one (a :class:`~skpose.TemporalSmoother`); otherwise unused.
 
         Returns
         -------
@@ -57,22 +63,68 @@ class _JointFilter(SequenceModelMixin, RegressorMixin, BaseEstimator):
             X, y = validate_skeleton_data(
                 self, X, y, reset=True, skeleton=self.skeleton_, multi_output=True, y_numeric=True
             )
-            self.estimator_ = clone(self.estimator).fit(X, y)
+            check_groups(groups, X.shape[0])
+            params = {} if groups is None or not has_fit_parameter(self.estimator, "groups") else {"groups": groups}
+            self.estimator_ = clone(self.estimator).fit(X, y, **params)
+            self._inner()  # an offline sequence model is refused here, not at the first predict
         self._single_output = False
         self.n_outputs_ = self.skeleton_.n_position_columns
         return self
+
+    def _inner(self):
+        """The fitted estimator when it is a causal sequence model (run frame by frame), else None."""
+        inner = None if self.estimator_ is None else _unwrap(self.estimator_)
+        if not isinstance(inner, SequenceModelMixin):
+            return None
+        if getattr(inner, "mode", "causal") != "causal":
+            raise ValueError(
+                f"{type(self).__name__} runs causally, frame by frame; its estimator has mode={inner.mode!r}, "
+                "which looks at future frames. Use mode='causal', or filter the offline predictions yourself."
+            )
+        return inner
 
     def _validate_frames(self, X):
         return validate_skeleton_data(self, X, reset=False, skeleton=self.skeleton_)
 
     def _prepare(self, X):
         rows = split_skeleton_rows(X, self.skeleton_)
-        n, J = rows.confidences.shape
-        if self.estimator_ is None:
-            signal = rows.positions.reshape(n, -1)
-        else:
-            signal = np.asarray(self.estimator_.predict(X), dtype=np.float64)
-        return np.ascontiguousarray(signal.reshape(n, J, 3)), np.ascontiguousarray(rows.confidences)
+        conf = np.ascontiguousarray(rows.confidences)
+        inner = self._inner()
+        if inner is not None:
+            # the sequence model's own per-row inputs; its outputs become the signal in _start/_next
+            return (conf,) + tuple(inner._prepare(inner._check_frames(X)))
+        signal = rows.positions.reshape(conf.shape[0], -1) if self.estimator_ is None else self.estimator_.predict(X)
+        return self._signal(signal, conf), conf
+
+    def _signal(self, values, conf):
+        """Estimator outputs as (n, J, 3) joint positions, or a ValueError naming the width."""
+        values = np.asarray(values, dtype=np.float64)
+        n, J = conf.shape
+        if values.ndim != 2 or values.shape[1] != 3 * J:
+            raise ValueError(
+                f"{type(self).__name__} smooths joint positions: its estimator must predict {3 * J} columns "
+                f"(x, y, z of {J} joints), got shape {values.shape}."
+            )
+        return np.ascontiguousarray(values.reshape(n, J, 3))
+
+    # The causal protocol: with a sequence model inside, each step first advances it, then the
+    # filter on its output; the state is the filter's arrays, then the model's.
+    def _start(self, inputs):
+        inner = self._inner()
+        if inner is None:
+            return self._first(inputs)
+        values, inner_state = inner._start(inputs[1:])
+        out, state = self._first((self._signal(values, inputs[0]), inputs[0]))
+        return out, state + tuple(inner_state)
+
+    def _next(self, inputs, state):
+        inner = self._inner()
+        if inner is None:
+            return self._step(inputs, state)
+        k = self._n_state
+        values, inner_state = inner._next(inputs[1:], state[k:])
+        out, own = self._step((self._signal(values, inputs[0]), inputs[0]), state[:k])
+        return out, own + tuple(inner_state)
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
@@ -144,11 +196,13 @@ class OneEuroFilter(_JointFilter):
         r = 2.0 * np.pi * cutoff / self.frame_rate
         return r / (r + 1.0)
 
-    def _start(self, inputs):
+    _n_state = 2
+
+    def _first(self, inputs):
         x = inputs[0]
         return _flat(x), (x, np.zeros_like(x))
 
-    def _next(self, inputs, state):
+    def _step(self, inputs, state):
         x = inputs[0]
         x_prev, dx_prev = state
         a_d = self._smoothing(self.d_cutoff)
@@ -235,13 +289,15 @@ class HoltFilter(_JointFilter):
         w = np.where(dist > max_dev, max_dev / np.where(dist > 0, dist, 1.0), 1.0)
         return raw + w * (predicted - raw)
 
-    def _start(self, inputs):
+    _n_state = 4
+
+    def _first(self, inputs):
         raw = inputs[0]
         zeros = np.zeros_like(raw)
         # state: last raw, level, trend, frames seen
         return _flat(raw), (raw, raw, zeros, np.ones(raw.shape[0]))
 
-    def _next(self, inputs, state):
+    def _step(self, inputs, state):
         raw, conf = inputs
         raw_prev, level_prev, trend_prev, seen = state
         jitter, max_dev = self._radii(conf)

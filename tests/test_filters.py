@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
+from sklearn.dummy import DummyRegressor
 
 from helpers import toy_skeletons
-from skpose import HoltFilter, OffsetForestRegressor, OneEuroFilter
+from skpose import HoltFilter, OffsetForestRegressor, OneEuroFilter, TemporalSmoother
 
 X, Y, TAGS, G = toy_skeletons(n_frames=20, n_sequences=3, random_state=4)
 
@@ -59,3 +60,39 @@ def test_filter_on_top_of_a_model():
     assert f.predict(X, groups=G).shape == (len(X), 60)
     with pytest.raises(ValueError, match="needs y"):
         OneEuroFilter(estimator=OffsetForestRegressor()).fit(X)
+
+
+def _smoother():
+    return TemporalSmoother(OffsetForestRegressor(n_estimators=5, random_state=0), alpha=0.5, bandwidth=0.3)
+
+
+@pytest.mark.parametrize("cls", [OneEuroFilter, HoltFilter])
+def test_filter_on_a_sequence_model_keeps_sequences_apart(cls):
+    # the smoother runs inside the filter, frame by frame: the same as filtering its own predict(groups)
+    f = cls(estimator=_smoother()).fit(X, Y, groups=G)
+    inner = f.estimator_.predict(X, groups=G)
+    by_hand = cls().fit(X).predict(np.hstack([inner, X[:, 60:]]), groups=G)
+    batch = f.predict(X, groups=G)
+    np.testing.assert_allclose(batch, by_hand, rtol=0, atol=1e-12)
+    # one long sequence differs: the smoother links the end of one swing to the start of the next
+    assert not np.allclose(f.predict(X), batch)
+    rows = np.flatnonzero(G == 2)
+    live = f.stream()
+    np.testing.assert_allclose(np.array([live.update(x) for x in X[rows]]), batch[rows], rtol=0, atol=1e-12)
+
+
+def test_filter_passes_groups_to_the_sequence_model_fit():
+    f = HoltFilter(estimator=_smoother()).fit(X, Y, groups=G)
+    alone = _smoother().fit(X, Y, groups=G)
+    np.testing.assert_array_equal(f.estimator_.predict(X, groups=G), alone.predict(X, groups=G))
+    with pytest.raises(ValueError, match="groups"):
+        HoltFilter(estimator=_smoother()).fit(X, Y, groups=G[:-1])
+
+
+def test_filter_refuses_offline_and_non_skeleton_models():
+    offline = TemporalSmoother(OffsetForestRegressor(n_estimators=3, random_state=0), mode="offline")
+    with pytest.raises(ValueError, match="mode='offline'"):
+        HoltFilter(estimator=offline).fit(X, Y, groups=G)
+    f = HoltFilter(estimator=DummyRegressor()).fit(X, Y[:, :30])
+    with pytest.raises(ValueError, match="must predict 60 columns"):
+        f.predict(X, groups=G)
