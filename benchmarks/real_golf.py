@@ -9,7 +9,8 @@ real files' tracker and rate, facing the sensor) and runs on every real golf
 swing in ``../shared/data/msr_action3d`` (``a19_s01..s05``, takes e01-e03,
 frames the tracker lost dropped):
 
-* a corrector, ``TemporalSmoother(OffsetForestRegressor(...), bone_lengths="sequence")``:
+* a corrector, ``TemporalSmoother(OffsetForestRegressor(...), bone_lengths="tracker")``
+  (``--bone-lengths sequence`` for the running mean of the corrected lengths):
   the corrected skeleton's bone-length CV against the input's, and the mean
   joint displacement (there is no ground truth: the question is whether the
   output stays a plausible body);
@@ -25,13 +26,16 @@ each person would: ``PersonCalibration(FrozenEstimator(corrector))`` fitted
 on the person's first take (e01, tracked frames alone: their bone lengths)
 corrects all three of their takes (e01 in-sample, e02 and e03 new), and the
 rows gain the calibrated CV ratio and displacement. With ``--keepers`` it
-compares causal length estimates in the corrector's place of the running
-mean (the running median, the running mean seeded with the training ground
-truth's median lengths, the running mean with the balanced projection).
-With ``--held-bones`` it first measures what ``bone_lengths="sequence"`` costs
-on held-out generated data (msJE with and without, both tracker profiles,
-``load_paper_splits(scale=0.5)``), the measurement behind its default, and
-what it costs with the balanced projection in the smoother's keeper.
+compares causal length estimates in the keeper of a corrector fitted with
+``bone_lengths="sequence"`` (the running mean
+of the corrected lengths, the running median, the running mean seeded with
+the training ground truth's median lengths, the running mean with the
+balanced projection, and the tracker's own lengths rescaled).
+With ``--held-bones`` it first measures what ``bone_lengths="sequence"`` and
+``"tracker"`` cost on held-out generated data (msJE with and without, both
+tracker profiles, ``load_paper_splits(scale=0.5)``), the measurement behind
+the default, and what ``"sequence"`` costs with the balanced projection in
+the smoother's keeper.
 """
 
 from __future__ import annotations
@@ -46,7 +50,7 @@ from scipy.stats import spearmanr
 from sklearn.frozen import FrozenEstimator
 
 from skpose import KINECT20, OffsetForestRegressor, PersonCalibration, TemporalSmoother, baselines
-from skpose._bones import RunningLengths, bone_lengths, project_to_lengths
+from skpose._bones import RunningLengths, TrackerLengths, bone_lengths, length_ratios, project_to_lengths
 from skpose.datasets import TRACKERS, load_paper_splits, make_swings, read_msr_action3d
 from skpose.metrics import bone_length_cv, mean_sum_joint_error, tag_rms_error
 
@@ -84,7 +88,7 @@ def displacement(corrected, X):
 class RunningMedian(RunningLengths):
     """The median of the lengths so far (the state keeps them all: for this comparison, not a stream)."""
 
-    def update(self, rows, state=None):
+    def update(self, rows, state=None, observed=None):
         positions = rows.reshape(len(rows), self.skeleton.n_joints, 3)
         seen = bone_lengths(positions, self.skeleton)[:, None]
         seen = seen if state is None else np.concatenate([state[0], seen], axis=1)
@@ -111,22 +115,28 @@ class BalancedMean(RunningLengths):
 
 
 def compare_keepers(corrector, swings, train):
-    """Worst CV ratio, swings within 2x and worst displacement of each causal length estimate."""
+    """Worst CV ratio, swings within 2x and worst displacement of each causal length estimate.
+
+    ``corrector`` is fitted with ``bone_lengths="sequence"``; each estimate is put in its keeper's
+    place, so every row has the same forest and bandwidth.
+    """
     prior = np.median(bone_lengths(train.y.reshape(-1, 20, 3), KINECT20), axis=0)
     keepers = {"running mean (bone_lengths='sequence')": RunningLengths(KINECT20),
                "running median": RunningMedian(KINECT20),
                "running mean seeded with the training lengths, weight 10": SeededMean(KINECT20, prior, 10),
                "running mean seeded with the training lengths, weight 30": SeededMean(KINECT20, prior, 30),
-               "running mean, balanced projection": BalancedMean(KINECT20)}
+               "running mean, balanced projection": BalancedMean(KINECT20),
+               "the tracker's running mean, rescaled (bone_lengths='tracker')": TrackerLengths(
+                   KINECT20, length_ratios(train.X[:, :60].reshape(-1, 20, 3), train.y.reshape(-1, 20, 3), KINECT20))}
     kept = corrector._keeper
-    print("causal length estimate in the corrector                   worst ratio  within 2x  worst displacement (m)")
+    print(f"{'causal length estimate in the corrector':62s} worst ratio  within 2x  worst displacement (m)")
     try:
         for name, keeper in keepers.items():
             # the smoother's own keeper swapped: the projected frame feeds the next one as it does in the library
             corrector._keeper = keeper
             r = np.array([(bone_length_cv(ct) / bone_length_cv(X), displacement(ct, X))
                           for X in (X for _, X in swings) for ct in [corrector.predict(X)]])
-            print(f"{name:58s} {r[:, 0].max():11.2f}  {np.sum(r[:, 0] <= 2):6d}/15  {r[:, 1].max():22.4f}")
+            print(f"{name:62s} {r[:, 0].max():11.2f}  {np.sum(r[:, 0] <= 2):6d}/15  {r[:, 1].max():22.4f}")
     finally:
         corrector._keeper = kept
     print()
@@ -153,7 +163,7 @@ def held_bones_on_generated(trees, seed):
         c = load_paper_splits(scale=0.5, tracker=tracker, random_state=seed + 1).correction
         forest = OffsetForestRegressor(n_estimators=trees, random_state=seed).fit(c.X_train, c.y_train)
         for h in (0.01, 0.3):
-            for option in ("free", "sequence", "sequence, balanced"):
+            for option in ("free", "sequence", "sequence, balanced", "tracker"):
                 model = TemporalSmoother(FrozenEstimator(forest), bandwidth=h, bone_lengths=option.split(",")[0])
                 model.fit(c.X_train, c.y_train, groups=c.groups_train)
                 if option.endswith("balanced"):
@@ -171,6 +181,8 @@ def main():
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--held-bones", action="store_true", help="first measure bone_lengths on generated data")
     parser.add_argument("--keepers", action="store_true", help="also compare causal bone-length estimates")
+    parser.add_argument("--bone-lengths", choices=["tracker", "sequence"], default="tracker",
+                        help="the corrector's TemporalSmoother(bone_lengths=...) (default: tracker)")
     parser.add_argument("--calibrate", action="store_true",
                         help="also correct with each person's bone lengths, calibrated on their take e01")
     args = parser.parse_args()
@@ -184,10 +196,13 @@ def main():
           f"validation {len(valid.X)} frames")
 
     corrector = TemporalSmoother(
-        OffsetForestRegressor(n_estimators=args.trees, random_state=args.seed), bone_lengths="sequence"
+        OffsetForestRegressor(n_estimators=args.trees, random_state=args.seed), bone_lengths=args.bone_lengths
     ).fit(train.X, train.y, groups=train.groups)
     if args.keepers:
-        compare_keepers(corrector, swings, train)
+        held = corrector if args.bone_lengths == "sequence" else TemporalSmoother(
+            OffsetForestRegressor(n_estimators=args.trees, random_state=args.seed), bone_lengths="sequence"
+        ).fit(train.X, train.y, groups=train.groups)
+        compare_keepers(held, swings, train)
     (rms, h, a, leaf), table = choose_tagger(train, valid, args.trees, args.seed)
     print("tagger grid (generated validation RMS, bandwidth, alpha, leaf):")
     for row in table:

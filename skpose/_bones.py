@@ -8,7 +8,9 @@ toward the joint's own estimate (``method="tree"``), or first shares each
 bone's length change between its two ends (``method="balanced"``), so that
 a change near the root does not carry every joint below it along. :class:`RunningLengths`
 estimates a person's lengths causally, as the running mean of the lengths
-seen so far in the sequence, so a live stream can use it.
+seen so far in the sequence, so a live stream can use it; :class:`TrackerLengths`
+averages the tracker's own lengths instead (steady from the first frame) and
+rescales them by ratios learned from training pairs (:func:`length_ratios`).
 
 All per-frame arithmetic reduces rows of contiguous arrays (:mod:`skpose._reduce`),
 so a frame gets the same bits alone (streaming) as in a batch.
@@ -21,7 +23,7 @@ import numpy as np
 from ._reduce import row_sum
 from ._skeleton import get_skeleton
 
-__all__ = ["bone_lengths", "project_to_lengths", "RunningLengths", "length_keeper"]
+__all__ = ["bone_lengths", "project_to_lengths", "RunningLengths", "TrackerLengths", "length_ratios", "length_keeper"]
 
 # Bones shorter than this carry no direction (coincident joints, float noise).
 _TINY = np.finfo(np.float64).tiny / np.finfo(np.float64).eps
@@ -174,28 +176,117 @@ class RunningLengths:
     def _project(self, positions, total, count):
         return project_to_lengths(positions, total / count, self.skeleton), (total, count)
 
-    def update(self, rows, state=None):
+    #: whether ``update`` needs the input's bone lengths of the frame (``observed``)
+    needs_input = False
+
+    def update(self, rows, state=None, observed=None):
         """Flat skeleton rows ``(n, 3 J)`` of one frame per sequence -> ``(rows, state)``.
 
         ``state=None`` starts the sequences; the state is a tuple of arrays
         with one row per sequence, as :mod:`skpose._causal` carries it.
+        ``observed`` (the input's bone lengths) is unused here.
         """
         positions = rows.reshape(len(rows), self.skeleton.n_joints, 3)
         out, state = self.start(positions) if state is None else self.next(positions, state)
         return out.reshape(rows.shape), state
 
-    def project_sequence(self, rows):
+    def project_sequence(self, rows, observed=None):
         """A whole sequence's flat rows onto its mean bone lengths (for offline use)."""
         positions = rows.reshape(len(rows), self.skeleton.n_joints, 3)
         mean = bone_lengths(positions, self.skeleton).mean(axis=0)
         return project_to_lengths(positions, mean, self.skeleton).reshape(rows.shape)
 
 
-def length_keeper(option, n_outputs, skeleton):
-    """The :class:`RunningLengths` for ``bone_lengths=option`` of a model with ``n_outputs`` outputs.
+def length_ratios(tracked, truth, skeleton):
+    """Per bone, the median true length over the median tracked length, from paired frames.
 
-    ``"free"`` gives None (outputs untouched); ``"sequence"`` needs skeleton
-    rows (``3 J`` outputs) and raises a ValueError otherwise.
+    A tracker places joints where a body's joint centres are not (the MSR
+    tracker's hip centre sits behind the hips, the SDK's hips are narrow), so
+    its bone lengths are steady but off by a factor of their own. Bones with
+    no finite pair (or a zero tracked median) get 1.
+
+    Parameters
+    ----------
+    tracked, truth : ndarray of shape (n, J, 3)
+        The tracker's and the ground truth's joints, frame for frame; NaN for
+        unknown joints.
+    skeleton : str or Skeleton
+
+    Returns
+    -------
+    ratios : ndarray of shape (J - 1,)
+    """
+    sk = get_skeleton(skeleton)
+    a, b = bone_lengths(tracked, sk), bone_lengths(truth, sk)
+    both = np.isfinite(a) & np.isfinite(b)
+    ratios = np.ones(sk.n_bones)
+    for k in np.flatnonzero(both.any(axis=0)):
+        low = np.median(a[both[:, k], k])
+        if low > _TINY:
+            ratios[k] = np.median(b[both[:, k], k]) / low
+    return ratios
+
+
+class TrackerLengths(RunningLengths):
+    """Causal estimate of a person's bone lengths from the tracker's own: their running mean, rescaled.
+
+    A real tracker holds each bone nearly fixed (bone-length CV 0.01-0.03 on
+    the MSR and UTKinect files) but at lengths of its own; the corrected
+    skeleton's bones vary far more, so the running mean of the corrected
+    lengths (:class:`RunningLengths`) still drifts through a take. Here the
+    running mean is of the *input's* lengths, each bone times ``ratios``
+    (:func:`length_ratios` of the training pairs). Lengths unknown in a frame
+    (NaN joints) are left out of the mean; a bone not yet seen keeps the
+    corrected frame's own length.
+
+    Parameters
+    ----------
+    skeleton : str or Skeleton
+    ratios : array-like of shape (J - 1,)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skpose import KINECT20
+    >>> from skpose._bones import TrackerLengths, bone_lengths
+    >>> keep = TrackerLengths(KINECT20, np.full(19, 2.0))
+    >>> corrected = KINECT20.template[None].reshape(1, -1) * 1.3
+    >>> out, state = keep.update(corrected, None, observed=KINECT20.template_bone_lengths[None])
+    >>> bool(np.allclose(bone_lengths(out.reshape(1, 20, 3), KINECT20), 2 * KINECT20.template_bone_lengths))
+    True
+    """
+
+    needs_input = True
+
+    def __init__(self, skeleton, ratios):
+        super().__init__(skeleton)
+        self.ratios = np.asarray(ratios, dtype=np.float64)
+
+    def update(self, rows, state=None, observed=None):
+        positions = rows.reshape(len(rows), self.skeleton.n_joints, 3)
+        seen = np.isfinite(observed)
+        value = np.where(seen, observed, 0.0)
+        total, count = (value, seen.astype(np.float64)) if state is None else (state[0] + value, state[1] + seen)
+        target = np.where(count > 0, total / np.maximum(count, 1.0) * self.ratios, bone_lengths(positions, self.skeleton))
+        return project_to_lengths(positions, target, self.skeleton).reshape(rows.shape), (total, count)
+
+    def project_sequence(self, rows, observed=None):
+        """A whole sequence's flat rows onto its mean input lengths, rescaled (for offline use)."""
+        positions = rows.reshape(len(rows), self.skeleton.n_joints, 3)
+        seen = np.isfinite(observed)
+        mean = np.where(seen, observed, 0.0).sum(axis=0) / np.maximum(seen.sum(axis=0), 1)
+        own = bone_lengths(positions, self.skeleton).mean(axis=0)
+        target = np.where(seen.any(axis=0), mean * self.ratios, own)
+        return project_to_lengths(positions, target, self.skeleton).reshape(rows.shape)
+
+
+def length_keeper(option, n_outputs, skeleton, ratios=None):
+    """The length keeper for ``bone_lengths=option`` of a model with ``n_outputs`` outputs.
+
+    ``"free"`` gives None (outputs untouched); ``"sequence"`` a
+    :class:`RunningLengths`, ``"tracker"`` a :class:`TrackerLengths` with
+    ``ratios``. Both need skeleton rows (``3 J`` outputs) and raise a
+    ValueError otherwise.
     """
     if option == "free":
         return None
@@ -205,4 +296,4 @@ def length_keeper(option, n_outputs, skeleton):
             f"bone_lengths={option!r} needs skeleton outputs ({sk.n_position_columns} columns for "
             f"{sk.name!r}), got {n_outputs}; use bone_lengths='free' for tags and other targets."
         )
-    return RunningLengths(sk)
+    return RunningLengths(sk) if option == "sequence" else TrackerLengths(sk, ratios)

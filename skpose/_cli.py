@@ -89,6 +89,11 @@ def build_parser():
     fit.add_argument("--tags", action="store_true", help="also fit a tagger on the data's tags")
     fit.add_argument("--n-estimators", type=_positive_int, default=50, metavar="T", help="trees a forest (default: %(default)s)")
     fit.add_argument("--random-state", type=int, default=0, metavar="SEED", help="seed (default: %(default)s)")
+    fit.add_argument(
+        "--bone-lengths", choices=["free", "sequence", "tracker"], default="free",
+        help="hold each person's bone lengths (rfrt, rfrct): 'tracker' from the tracker's own steady lengths, "
+             "'sequence' from the corrected ones (TemporalSmoother(bone_lengths=...); default: %(default)s)",
+    )  # fmt: skip
 
     correct = _parser(
         sub, "correct", "correct recordings with a model file",
@@ -131,16 +136,19 @@ def _positive_int(text):
 # ---------------------------------------------------------------- commands
 
 
-def build_models(kind, *, skeleton="kinect20", tags=False, n_estimators=50, random_state=0):
+def build_models(kind, *, skeleton="kinect20", tags=False, n_estimators=50, random_state=0, bone_lengths="free"):
     """The unfitted corrector named ``kind`` (:data:`ESTIMATORS`) and, with ``tags``, its tagger."""
     from . import CascadeRegressor, OffsetForestRegressor, TemporalSmoother, baselines
+
+    temporal = kind in ("rfrt", "rfrct")
+    if bone_lengths != "free" and not temporal:
+        raise ValueError(f"bone lengths are held by the temporal correctors (rfrt, rfrct), not by {kind}.")
 
     forest = OffsetForestRegressor(n_estimators=n_estimators, random_state=random_state, skeleton=skeleton)
     # out-of-fold layers with shrinkage, the cascade's recommended start (CascadeRegressor docs)
     cascade = CascadeRegressor(forest, n_layers=2, cv=3, learning_rate=0.5)
-    temporal = kind in ("rfrt", "rfrct")
     base = cascade if kind in ("rfrc", "rfrct") else forest
-    corrector = TemporalSmoother(base) if temporal else base
+    corrector = TemporalSmoother(base, bone_lengths=bone_lengths) if temporal else base
     tagger = None
     if tags:
         tagger = baselines.rfr_tagger(n_estimators=n_estimators, random_state=random_state, skeleton=skeleton)
@@ -148,10 +156,11 @@ def build_models(kind, *, skeleton="kinect20", tags=False, n_estimators=50, rand
     return corrector, tagger
 
 
-def fit_models(kind, X, y, tags, groups, *, skeleton, n_estimators=50, random_state=0):
+def fit_models(kind, X, y, tags, groups, *, skeleton, n_estimators=50, random_state=0, bone_lengths="free"):
     """Fit :func:`build_models` on the data; ``tags=None`` fits no tagger."""
     corrector, tagger = build_models(
-        kind, skeleton=skeleton, tags=tags is not None, n_estimators=n_estimators, random_state=random_state
+        kind, skeleton=skeleton, tags=tags is not None, n_estimators=n_estimators, random_state=random_state,
+        bone_lengths=bone_lengths,
     )
     sequence = {"groups": groups} if kind in ("rfrc", "rfrt", "rfrct") else {}
     corrector.fit(X, y, **sequence)
@@ -167,6 +176,8 @@ def _fit(args, out):
     if (args.data is None) == (args.generated is None):
         raise _Usage("give training data (DATA.npz) or --generated N, not both" if args.data else
                      "give training data (DATA.npz) or --generated N")  # fmt: skip
+    if args.bone_lengths != "free" and args.estimator not in ("rfrt", "rfrct"):
+        raise _Usage(f"--bone-lengths {args.bone_lengths} needs a temporal corrector (--estimator rfrt or rfrct)")
     folder = Path(args.model).resolve().parent
     if not folder.is_dir():
         raise CommandError(f"{args.model}: no folder {folder} to write the model file into")
@@ -186,7 +197,7 @@ def _fit(args, out):
     try:
         corrector, tagger = fit_models(
             args.estimator, X, y, tags if args.tags else None, groups, skeleton=skeleton,
-            n_estimators=args.n_estimators, random_state=args.random_state,
+            n_estimators=args.n_estimators, random_state=args.random_state, bone_lengths=args.bone_lengths,
         )  # fmt: skip
     except ValueError as exc:  # the data, not the command: name the file
         raise CommandError(f"{args.data or 'generated data'}: {exc}") from None

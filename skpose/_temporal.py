@@ -19,7 +19,7 @@ from sklearn.utils.metadata_routing import (
 from sklearn.utils import check_array, check_consistent_length
 from sklearn.utils.validation import has_fit_parameter, validate_data
 
-from ._bones import length_keeper
+from ._bones import bone_lengths, length_keeper, length_ratios
 from ._candidates import _unwrap, candidate_source
 from ._causal import SequenceModelMixin, negated_error, run_causal, warn_if_unrouted
 from ._energy import mean_over_candidates, minimize_frames, sequence_energy, smooth_offline
@@ -27,8 +27,16 @@ from ._folds import out_of_fold_apply, sequence_cv
 from ._forest import default_estimator, fold_estimator
 from ._posetag import predicts_tag
 from ._scale import world_unit
+from ._skeleton import get_skeleton
 from ._state import DerivedStateMixin
-from ._validation import check_groups, conform_skeleton_input, sequence_indices, skeleton_of, skeleton_targets
+from ._validation import (
+    check_groups,
+    conform_skeleton_input,
+    sequence_indices,
+    skeleton_of,
+    skeleton_targets,
+    split_skeleton_rows,
+)
 from ._verbose import VERBOSE, Progress, timed
 
 __all__ = ["TemporalSmoother"]
@@ -130,17 +138,25 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         Convergence threshold of the minimiser, relative to :math:`\\sigma_i`.
     max_iter : int, default=200
         Iteration cap of the minimiser, per start.
-    bone_lengths : {"free", "sequence"}, default="free"
+    bone_lengths : {"free", "sequence", "tracker"}, default="free"
         ``"sequence"`` keeps each person's bones at one length through a
         sequence, as a body's are: every corrected frame is projected onto
         the running mean of the bone lengths corrected so far (causal, so
         the stream does the same), walking the tree from the root and keeping
         each bone's direction (:mod:`skpose._bones`); the offline mode
-        projects onto the whole sequence's mean lengths. Skeleton outputs
-        only. On held-out generated sequences it changes the msJE by -0.7 to
-        +1.8 % depending on the tracker and bandwidth (off by default since
-        it can cost accuracy; see the simulator documentation); it cuts the
-        output's bone-length CV about threefold.
+        projects onto the whole sequence's mean lengths. On held-out
+        generated sequences it changes the msJE by -0.7 to +1.8 % depending
+        on the tracker and bandwidth (off by default since it can cost
+        accuracy; see the simulator documentation); it cuts the output's
+        bone-length CV about threefold. ``"tracker"`` projects onto the
+        running mean of the *input's* bone lengths instead, each bone times
+        ``bone_ratios_``, the ratio of its true to its tracked length learned
+        from the training pairs: a real tracker's bones are steady from the
+        first frame, where the corrected lengths' running mean still drifts
+        (on the real MSR golf swings the output's bones are then steadier
+        than the tracker's). Its estimate follows the tracker, so a tracker
+        other than the training data's gets the training tracker's ratios.
+        Skeleton outputs and skeleton-row inputs only.
     prior : {"paper", "velocity"}, default="paper"
         What the temporal term pulls toward: the previous output (the paper's
         zero-velocity prior) or its damped constant-velocity extrapolation.
@@ -171,6 +187,9 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
     alpha_ : float
         The density weight used: ``alpha``, or 1 when ``bandwidth="auto"``
         found the temporal term worse than none out of fold.
+    bone_ratios_ : ndarray of shape (J - 1,)
+        With ``bone_lengths="tracker"`` only: per bone, the median true length
+        over the median tracked length in the training pairs.
     n_outputs_ : int
     n_features_in_ : int
 
@@ -206,7 +225,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         "mode": [StrOptions({"causal", "offline"})],
         "tol": [Interval(Real, 0, None, closed="neither")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
-        "bone_lengths": [StrOptions({"free", "sequence"})],
+        "bone_lengths": [StrOptions({"free", "sequence", "tracker"})],
         "prior": [StrOptions({"paper", "velocity"})],
         "damping": [Interval(Real, 0, 1, closed="both")],
         "n_jobs": [Integral, None],
@@ -300,6 +319,8 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
             self.estimator_.fit(X, y, **params)
         self._single_output = y.ndim == 1
         self.n_outputs_ = 1 if y.ndim == 1 else y.shape[1]
+        if self.bone_lengths == "tracker":
+            self.bone_ratios_ = self._length_ratios(X, y)
         with timed("TemporalSmoother", f"(step 2 of {n_steps}) candidate tables", self.verbose):
             self._rebuild_derived()
         if self.bandwidth == "auto":
@@ -308,6 +329,15 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         else:
             self.bandwidth_, self.alpha_ = float(self.bandwidth), float(self.alpha)
         return self
+
+    def _length_ratios(self, X, y):
+        """``bone_lengths="tracker"``: each bone's true over tracked length, from the training pairs."""
+        sk = get_skeleton(self._score_skeleton() or "kinect20")
+        p = sk.n_position_columns
+        if y.ndim != 2 or y.shape[1] < p:
+            return None  # the keeper refuses non-skeleton outputs with its own message
+        tracked = split_skeleton_rows(X, sk, check_confidence=False).positions
+        return length_ratios(tracked, y[:, :p].reshape(-1, sk.n_joints, 3), sk)
 
     def _check_tags(self, y):
         """A smoother with ``bounds`` is a tagger: skeleton targets are a mistake worth naming."""
@@ -365,7 +395,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
             gain = K[np.argmin(v2 * (1 - K) ** 2 / K**2 + r * K / (2 - K))]
             sigma2 = alpha * (1.0 - gain) / ((1.0 - alpha) * gain)
             bandwidth = float(max(np.sqrt(sigma2), 1e-3) / unit)
-        smoothed = self._run_with(C, scale, g, bandwidth, alpha)[:, :p]
+        smoothed = self._run_with(C, scale, g, bandwidth, alpha, self._keeper_inputs(X))[:, :p]
         skeleton = self._score_skeleton()
         if negated_error(Y, smoothed, skeleton) < negated_error(Y, per_frame, skeleton):
             return PER_FRAME_BANDWIDTH, 1.0
@@ -381,11 +411,11 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
             apply=_fold_candidates,
         )
 
-    def _run_with(self, C, scale, groups, bandwidth, alpha):
+    def _run_with(self, C, scale, groups, bandwidth, alpha, extra=()):
         """Causal outputs on given candidates at a trial bandwidth and weight (fitted state untouched)."""
         trial = copy.copy(self)
         trial.bandwidth_, trial.alpha_ = bandwidth, alpha
-        return run_causal(trial, trial._inputs(C, scale), sequence_indices(groups), self.n_outputs_)
+        return run_causal(trial, trial._inputs(C, scale) + extra, sequence_indices(groups), self.n_outputs_)
 
     # -------------------------------------------------------------- helpers
     _derived_attributes = ("_source", "_keeper", "_tag")
@@ -403,7 +433,8 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
             return
         # a joint pose-and-tag model (PoseTagRegressor) says where its tag is
         self._tag = getattr(_unwrap(self.estimator_), "tag_index_", None)
-        self._keeper = length_keeper(self.bone_lengths, self._n_pose(), self._score_skeleton() or "kinect20")
+        self._keeper = length_keeper(self.bone_lengths, self._n_pose(), self._score_skeleton() or "kinect20",
+                                     getattr(self, "bone_ratios_", None))
 
     def _n_pose(self):
         """Outputs before the tag of a joint model: all of them otherwise."""
@@ -464,10 +495,21 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
 
     # -- the causal-model protocol of skpose._causal --
     def _prepare(self, X):
-        return self._inputs(*self._candidates(X))
+        return self._inputs(*self._candidates(X)) + self._keeper_inputs(X)
+
+    def _keeper_inputs(self, X):
+        """The input's bone lengths of every row, last in the inputs, when the keeper averages them."""
+        if self._keeper is None or not self._keeper.needs_input:
+            return ()
+        sk = self._keeper.skeleton
+        positions = split_skeleton_rows(X, sk, check_confidence=False).positions
+        return (np.ascontiguousarray(bone_lengths(positions, sk)),)
+
+    def _observed(self, inputs):
+        return inputs[-1] if self._keeper.needs_input else None
 
     def _start(self, inputs):
-        return self._kept(self._first_output(inputs), None, None)
+        return self._kept(self._first_output(inputs), None, None, inputs)
 
     def _first_output(self, inputs):
         """The first frame of a sequence: the candidates' mean, in the box."""
@@ -481,7 +523,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         y = minimize_frames(
             C, inv_s2, prior, self.alpha_, self._working_bounds(inputs), float(self.tol), int(self.max_iter)
         )
-        return self._kept(self._working(y, inputs, back=True), state[0], state[2:])
+        return self._kept(self._working(y, inputs, back=True), state[0], state[2:], inputs)
 
     def _predicted(self, state):
         """Where the temporal term pulls frame i: Eq. 14/18's :math:`y_{i-1}`, or its damped extrapolation."""
@@ -497,11 +539,11 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
         # solution it starts from and never does worse than) uses the same prior
         return "paper" if self.mode == "offline" else self.prior
 
-    def _kept(self, y, last, lengths):
+    def _kept(self, y, last, lengths, inputs):
         """The output and the state: y, its velocity, then the running bone lengths when they are held."""
         if self._keeper is not None:
             p = self._n_pose()
-            pose, lengths = self._keeper.update(y[:, :p], lengths or None)
+            pose, lengths = self._keeper.update(y[:, :p], lengths or None, self._observed(inputs))
             y = pose if self._tag is None else np.column_stack([pose, y[:, p:]])
         else:
             lengths = ()
@@ -527,7 +569,7 @@ class TemporalSmoother(DerivedStateMixin, SequenceModelMixin, RegressorMixin, Ba
                     float(self.tol), int(self.max_iter),
                 ), part, back=True)
                 if self._keeper is not None:
-                    out[rows, :p] = self._keeper.project_sequence(out[rows, :p])
+                    out[rows, :p] = self._keeper.project_sequence(out[rows, :p], self._observed(part))
                 done += len(rows)
                 progress.update(done)
         return out

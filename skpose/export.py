@@ -322,7 +322,9 @@ def to_onnx(model, *, candidates=False):
         exports its per-frame model with ``candidates=True`` and its
         ``alpha_``, ``bandwidth_`` and ``bounds`` in the graph's metadata
         (``skpose.alpha``, ...; with ``prior="velocity"`` also
-        ``skpose.prior`` and ``skpose.damping``; values are Python literals,
+        ``skpose.prior`` and ``skpose.damping``; with held bone lengths
+        ``skpose.bone_lengths``, and for ``"tracker"`` the per-bone
+        ``skpose.bone_ratios``; values are Python literals,
         ``ast.literal_eval`` reads them), so that a host can run the
         temporal energy of Eq. 14 / 18 itself. Anything else raises ``NotImplementedError``
         or ``TypeError`` naming what is not supported.
@@ -375,6 +377,11 @@ def to_onnx(model, *, candidates=False):
         if model.prior == "velocity":
             # absent: the paper's prior, the previous output
             meta.update(prior=model.prior, damping=model.damping)
+        if model.bone_lengths != "free":
+            # absent: bones as corrected; a host holding them needs the option and the learned ratios
+            meta["bone_lengths"] = model.bone_lengths
+            if model.bone_lengths == "tracker":
+                meta["bone_ratios"] = [float(r) for r in model.bone_ratios_]
         model, candidates = model.estimator_, True
     from ._posetag import predicts_tag
 

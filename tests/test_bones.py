@@ -7,7 +7,14 @@ from sklearn.pipeline import make_pipeline
 
 from helpers import toy_skeletons
 from skpose import KINECT20, OffsetForestRegressor, SkeletonNormalizer, TemporalSmoother
-from skpose._bones import RunningLengths, bone_lengths, length_keeper, project_to_lengths
+from skpose._bones import (
+    RunningLengths,
+    TrackerLengths,
+    bone_lengths,
+    length_keeper,
+    length_ratios,
+    project_to_lengths,
+)
 from skpose.metrics import bone_length_cv
 
 X, Y, TAGS, G = toy_skeletons(n_frames=25, n_sequences=4, random_state=12)
@@ -136,3 +143,61 @@ def test_balanced_projection_sets_the_lengths_and_moves_the_joints_less():
     np.testing.assert_array_equal(project_to_lengths(noisy[7:8], lengths, KINECT20, method="balanced")[0], balanced[7])
     with pytest.raises(ValueError, match="method must be 'tree' or 'balanced'"):
         project_to_lengths(noisy, lengths, KINECT20, method="fabrik")
+
+
+def test_length_ratios_recover_a_per_bone_factor():
+    truth = _noisy(40, seed=5)
+    factor = np.linspace(0.5, 1.5, KINECT20.n_bones)
+    # a "tracker" whose every bone is the true one times 1/factor
+    tracked = project_to_lengths(truth, bone_lengths(truth, KINECT20) / factor, KINECT20)
+    np.testing.assert_allclose(length_ratios(tracked, truth, KINECT20), factor, rtol=1e-10)
+    tracked[:, KINECT20.bones[3]] = np.nan  # a bone never known: ratio 1
+    assert length_ratios(tracked, truth, KINECT20)[3] == 1.0
+
+
+def test_tracker_keeper_follows_the_inputs_running_mean_times_the_ratios():
+    ratios = np.linspace(0.8, 1.2, KINECT20.n_bones)
+    keep = TrackerLengths(KINECT20, ratios)
+    corrected, observed = _noisy(4, seed=1).reshape(4, -1), bone_lengths(_noisy(4, seed=2), KINECT20)
+    observed[1, 0] = np.nan  # unknown in frame 1: left out of the mean
+    state = None
+    for t in range(4):
+        out, state = keep.update(corrected[t:t + 1], state, observed=observed[t:t + 1])
+        got = bone_lengths(out.reshape(1, 20, 3), KINECT20)[0]
+        np.testing.assert_allclose(got, np.nanmean(observed[: t + 1], axis=0) * ratios, rtol=1e-12)
+    # a bone not yet seen keeps the corrected frame's own length
+    first = np.full((1, KINECT20.n_bones), np.nan)
+    out, _ = keep.update(corrected[:1], None, observed=first)
+    np.testing.assert_allclose(out, corrected[:1], atol=1e-12)
+    assert isinstance(length_keeper("tracker", 60, "kinect20", ratios), TrackerLengths)
+
+
+@pytest.fixture(scope="module")
+def tracker_held():
+    forest = OffsetForestRegressor(n_estimators=6, random_state=0)
+    return TemporalSmoother(forest, bandwidth=0.3, bone_lengths="tracker").fit(X, Y, groups=G)
+
+
+def test_smoother_holds_the_trackers_lengths_rescaled(tracker_held):
+    m = tracker_held
+    positions = X[:, :60].reshape(-1, 20, 3)
+    np.testing.assert_allclose(m.bone_ratios_, length_ratios(positions, Y.reshape(-1, 20, 3), KINECT20))
+    out = m.predict(X, groups=G)
+    rows = np.flatnonzero(G == G[1])
+    seen = bone_lengths(positions[rows], KINECT20)
+    running = np.cumsum(seen, axis=0) / np.arange(1, len(rows) + 1)[:, None]
+    np.testing.assert_allclose(bone_lengths(out[rows].reshape(-1, 20, 3), KINECT20), running * m.bone_ratios_,
+                               rtol=1e-10)
+    live = m.stream()
+    assert np.array_equal(np.array([live.update(x) for x in X[rows]]), out[rows])
+
+
+def test_tracker_lengths_offline_and_auto_bandwidth():
+    offline = TemporalSmoother(OffsetForestRegressor(n_estimators=4, random_state=0), bandwidth=0.3,
+                               mode="offline", bone_lengths="tracker", max_iter=20).fit(X, Y, groups=G)
+    assert bone_length_cv(offline.predict(X, groups=G), G) < 1e-12
+    auto = TemporalSmoother(OffsetForestRegressor(n_estimators=4, random_state=0), bone_lengths="tracker")
+    assert auto.fit(X, Y, groups=G).predict(X, groups=G).shape == Y.shape
+    tagger = make_pipeline(SkeletonNormalizer(), RandomForestRegressor(n_estimators=2, random_state=0))
+    with pytest.raises(ValueError, match="bone_lengths='tracker' needs skeleton outputs"):
+        TemporalSmoother(tagger, bandwidth=0.1, bounds=(0, 1), bone_lengths="tracker").fit(X, TAGS, groups=G)

@@ -115,6 +115,8 @@ def test_usage_errors_exit_2(tmp_path, capsys):
         (["fit", "--model", "m.joblib"], "give training data (DATA.npz) or --generated N"),
         (["fit", "a.npz", "--generated", "3", "--model", "m.joblib"], "not both"),
         (["fit", "--generated", "0", "--model", "m.joblib"], "0 is not positive"),
+        (["fit", "--generated", "2", "--estimator", "rfr", "--bone-lengths", "tracker", "--model", "m.joblib"],
+         "--bone-lengths tracker needs a temporal corrector"),
         (["correct", "a.csv", "b/a.csv", "--model", "m", "--out", "o"], "would both be written to o/a.csv"),
         ([], "the following arguments are required: COMMAND"),
     ):
@@ -218,3 +220,11 @@ def test_kinect_v2_recordings_with_a_25_joint_model(tmp_path, capsys):
         back = read_csv(tmp_path / "o" / (f.stem + ".csv"))
         assert back.skeleton == "kinect25"
         np.testing.assert_allclose(back.X[:, :75], model.corrector.predict(read_recording(f).X), atol=1e-6, rtol=0)
+
+
+def test_fit_holds_the_trackers_bone_lengths(tmp_path, capsys):
+    path = tmp_path / "held.joblib"
+    assert main(["fit", "--generated", "2", "--n-estimators", "2", "--bone-lengths", "tracker",
+                 "--model", str(path)]) == 0  # fmt: skip
+    corrector = load_model(path).corrector
+    assert corrector.bone_lengths == "tracker" and corrector.bone_ratios_.shape == (19,)

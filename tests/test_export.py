@@ -81,6 +81,17 @@ def test_smoother_metadata_names_the_velocity_prior_and_the_fitted_weight():
                     "skpose.prior": "'velocity'", "skpose.damping": "0.8"}  # Python literals
 
 
+def test_smoother_metadata_carries_held_bone_lengths():
+    import ast
+
+    forest = OffsetForestRegressor(3, random_state=0).fit(TRAIN.X, TRAIN.y)
+    smoother = TemporalSmoother(FrozenEstimator(forest), bandwidth=0.3, bone_lengths="tracker")
+    smoother.fit(TRAIN.X, TRAIN.y, groups=TRAIN.groups)
+    meta = {p.key: p.value for p in to_onnx(smoother).metadata_props}
+    assert ast.literal_eval(meta["skpose.bone_lengths"]) == "tracker"
+    np.testing.assert_array_equal(ast.literal_eval(meta["skpose.bone_ratios"]), smoother.bone_ratios_)
+
+
 def test_what_is_not_exported_is_refused_by_name():
     with pytest.raises(TypeError, match="not NearestExemplarRegressor"):
         to_onnx(NearestExemplarRegressor().fit(TRAIN.X, TRAIN.y))
