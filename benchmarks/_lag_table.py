@@ -13,8 +13,19 @@ Both priors of ``TemporalSmoother`` are tuned the same way (a grid over h and
 alpha, alpha = 1 included so that the per-frame model is reachable, on a
 hold-out split of the training golfers; the motion prior also over its
 damping). The One Euro and Holt filters learn nothing; their parameters are
-tuned on the training sequences by msJE. Filters smooth skeletons, so the tag
+tuned on the training sequences: the smoothest (lowest acceleration error)
+of the grid points that cost no msJE, which on the raw input is the point of
+lowest msJE. Filters smooth skeletons, so the tag
 table has none.
+
+The skeleton table also has skpose's default RFRCT (extra-trees with mirror
+images and joint pairs, the paper's size and leaf, its smoother tuned as in
+paper.py) and that model with the Kinect SDK's Holt filter on its output
+(``HoltFilter(estimator=...)``, which runs the smoother inside the filter, frame by
+frame). Its Holt parameters are tuned by the same rule on held-out training
+golfers (3 folds by person: the model is fitted on the others and its causal
+output on the held-out people filtered by every grid point), because a
+model's output on its own training rows is far better than on new people.
 """
 
 from __future__ import annotations
@@ -41,9 +52,11 @@ MAX_LAG = 20
 # the lag-jitter trade-off of each prior: alpha swept at a broad kernel (nearly quadratic energy)
 FRONTIER_ALPHAS = [0.1, 0.2, 0.3, 0.5, 0.7, 0.9]
 FRONTIER = {"paper prior": {"prior": "paper"}, "motion prior": {"prior": "velocity", "damping": 0.5}}
+# one grid for Holt on ST and on a model's output; a corrected skeleton moves more between frames
+# than the SDK's defaults expect, so larger jitter radii and a longer forecast are in it
 HOLT_GRID = {
-    "smoothing": [0.25, 0.5, 0.75], "correction": [0.25, 0.5], "prediction": [0.25, 0.5],
-    "jitter_radius": [0.03, 0.1], "max_deviation_radius": [0.04, 0.1],
+    "smoothing": [0.25, 0.4, 0.5, 0.6, 0.75], "correction": [0.25, 0.5], "prediction": [0.25, 0.5, 1.0],
+    "jitter_radius": [0.03, 0.1, 0.3], "max_deviation_radius": [0.04, 0.1, 0.3],
 }
 
 
@@ -74,10 +87,41 @@ def _frontier(base, Xtr, ytr, gtr, Xte, yte, gte, accuracy, unit, bounds=None):
     return out
 
 
-def _tune_filter(make, grid, X, y, groups):
-    """The filter parameters of lowest msJE on the training sequences."""
-    scores = [(mean_sum_joint_error(y, make(**p).fit(X).predict(X, groups=groups)), p) for p in ParameterGrid(grid)]
-    return min(scores, key=lambda s: s[0])[1]
+def _smoothest(make_filter, grid, rows, truth, groups):
+    """Filter parameters of lowest acceleration error among those that cost no msJE.
+
+    ``rows`` are what the filter smooths (skeleton rows: positions, then the
+    input's confidences). A grid point is kept when its msJE is no worse than
+    the unfiltered rows'; of those, the one of lowest acceleration error wins
+    (when none is kept, the one of lowest msJE). On the raw input this is the
+    filter of lowest msJE: stronger smoothing costs accuracy there.
+    """
+    reference = mean_sum_joint_error(truth, rows[:, : truth.shape[1]])
+    scored = []
+    for p in ParameterGrid(grid):
+        out = make_filter(**p).fit(rows).predict(rows, groups=groups)
+        scored.append((mean_sum_joint_error(truth, out), acceleration_error(truth, out, groups=groups), p))
+    kept = [s for s in scored if s[0] <= reference]
+    return (min(kept, key=lambda s: s[1]) if kept else min(scored, key=lambda s: s[0]))[2]
+
+
+def _smoothest_on_model(make_model, make_filter, grid, X, y, groups, subjects, n_folds=3):
+    """:func:`_smoothest` on the model's causal output for held-out people.
+
+    For each fold by person the model is fitted on the others and predicts the
+    held-out people; the filter is chosen on those outputs, not on the model's
+    output for its own training rows, which is far better than on new people.
+    """
+    from sklearn.model_selection import GroupKFold
+
+    outputs, truths, seqs = [], [], []
+    for fit_rows, val_rows in GroupKFold(n_splits=n_folds).split(X, y, subjects):
+        model = make_model().fit(X[fit_rows], y[fit_rows], groups=groups[fit_rows])
+        pred = model.predict(X[val_rows], groups=groups[val_rows])
+        outputs.append(np.hstack([pred, X[val_rows, pred.shape[1]:]]))
+        truths.append(y[val_rows])
+        seqs.append(groups[val_rows])
+    return _smoothest(make_filter, grid, np.vstack(outputs), np.vstack(truths), np.concatenate(seqs))
 
 
 def _tuned_smoother(tune, make_base, base, X, y, groups, grid, subjects, bounds=None):
@@ -85,8 +129,8 @@ def _tuned_smoother(tune, make_base, base, X, y, groups, grid, subjects, bounds=
     return TemporalSmoother(FrozenEstimator(base), bounds=bounds, **params), params, seconds
 
 
-def skeleton_table(data, cfg, log, tune, models=None, preds=None):
-    """Rows for the skeleton test set; ``models``/``preds`` of paper.py are reused when given."""
+def skeleton_table(data, cfg, log, tune, models=None, preds=None, tuning=None):
+    """Rows for the skeleton test set; ``models``/``preds``/``tuning`` of paper.py are reused when given."""
     c = data.correction
     Xtr, ytr, gtr, Xte, yte, gte = c.X_train, c.y_train, c.groups_train, c.X_test, c.y_test, c.groups_test
     T, leaf, rs, nj = cfg["n_estimators"], cfg["min_samples_leaf"], cfg["random_state"], cfg["n_jobs"]
@@ -114,13 +158,40 @@ def skeleton_table(data, cfg, log, tune, models=None, preds=None):
     offline = TemporalSmoother(FrozenEstimator(models["RFR"]), mode="offline", **chosen["RFRT (paper prior)"])
     row("RFRT offline", offline.fit(Xtr, ytr, groups=gtr).predict(Xte, groups=gte))
     for name, make, grid in (("One Euro", OneEuroFilter, ONE_EURO_GRID), ("Holt", HoltFilter, HOLT_GRID)):
-        params = _tune_filter(make, grid, Xtr, ytr, gtr)
+        params = _smoothest(make, grid, Xtr, ytr, gtr)
         chosen[f"{name} (tuned)"] = params
         log(f"lag       {name}: chose {params}")
         row(f"{name} (tuned, on ST)", make(**params).fit(Xtr).predict(Xte, groups=gte))
+    _default_rows(cfg, log, tune, c, models, tuning or {}, row, chosen)
     frontier = _frontier(models["RFR"], Xtr, ytr, gtr, Xte, yte, gte, mean_sum_joint_error, 1e3)
     return {"rows": rows, "chosen": chosen, "frontier": frontier,
             "units": "msJE m; acceleration mm/frame^2; jitter mm/frame^3"}
+
+
+def _default_rows(cfg, log, tune, c, models, tuning, row, chosen):
+    """skpose's default RFRCT, and the same with the Holt filter on its output."""
+    Xtr, ytr, gtr, Xte, gte = c.X_train, c.y_train, c.groups_train, c.X_test, c.groups_test
+    T, leaf, rs, nj = cfg["n_estimators"], cfg["min_samples_leaf"], cfg["random_state"], cfg["n_jobs"]
+    cascade = lambda: CascadeRegressor(OffsetForestRegressor(T, min_samples_leaf=leaf, random_state=rs, n_jobs=nj),
+                                       n_layers=cfg["n_layers"])
+    name = "RFRCT (skpose defaults)"
+    params = tuning.get(name, {}).get("chosen")
+    if params is None:
+        # paper.py's grid for this row, which it passes in when it runs the table
+        params, _, seconds = tune(cascade, Xtr, ytr, gtr, cfg["skeleton_grid"], subjects=c.subject_train)
+        log(f"lag       {name}: chose {params} ({seconds:.0f} s)")
+    chosen[name] = params
+    fitted = models.get("RFRC (skpose defaults)") or cascade().fit(Xtr, ytr)
+    smoother = TemporalSmoother(FrozenEstimator(fitted), **params).fit(Xtr, ytr, groups=gtr)
+    row(name, smoother.predict(Xte, groups=gte))
+    start = time.perf_counter()
+    holt = _smoothest_on_model(lambda: TemporalSmoother(cascade(), **params), HoltFilter, HOLT_GRID,
+                               Xtr, ytr, gtr, c.subject_train)
+    label = "RFRCT (skpose defaults) + Holt"
+    chosen[label] = holt
+    log(f"lag       {label}: chose {holt} ({time.perf_counter() - start:.0f} s)")
+    filtered = HoltFilter(estimator=FrozenEstimator(smoother), **holt).fit(Xtr, ytr, groups=gtr)
+    row(label, filtered.predict(Xte, groups=gte))
 
 
 def tag_table(data, cfg, log, tune, preds=None):
@@ -163,7 +234,7 @@ def lag_jitter(data, cfg, log, tune, results=None):
     sk, tg = results.get("skeleton", {}), results.get("tag", {})
     log("lag       lag and jitter of the temporal models ...")
     return {
-        "skeleton": skeleton_table(data, cfg, log, tune, sk.get("_models"), sk.get("_preds")),
+        "skeleton": skeleton_table(data, cfg, log, tune, sk.get("_models"), sk.get("_preds"), sk.get("tuning")),
         "tag": tag_table(data, cfg, log, tune, tg.get("_preds")),
     }
 
@@ -179,6 +250,8 @@ def markdown(table):
             lines.append(f"| {name} | {r['accuracy']:.4f} | {r['acceleration']:{fmt}} | {r['jitter']:{fmt}} | "
                          f"{r['lag']:+.2f} |")
         lines += ["", "Chosen parameters: " + "; ".join(f"{k}: {v}" for k, v in part["chosen"].items()), ""]
+        if key == "skeleton":
+            lines += [_skeleton_check(part["rows"]), ""]
         lines += [f"RFRT with h = 1 and alpha swept ({acc}, acceleration error, jitter, lag):", "",
                   "| prior | " + " | ".join(f"alpha {a}" for a in FRONTIER_ALPHAS) + " |",
                   "|---|" + "---|" * len(FRONTIER_ALPHAS)]
@@ -188,6 +261,18 @@ def markdown(table):
             lines.append(f"| {label} | " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines) + "\n"
+
+
+def _skeleton_check(rows):
+    """Issue 15's skeleton target over the rows: msJE, acceleration error against the filters', lag."""
+    limit = 0.60 * rows["Input"]["accuracy"]
+    filters = {n: r["acceleration"] for n, r in rows.items() if n.endswith("on ST)")}
+    lowest = min(filters.values())
+    met = [n for n, r in rows.items()
+           if r["accuracy"] <= limit and r["acceleration"] < lowest and abs(r["lag"]) <= 1.0]
+    return (f"Issue 15's skeleton target (msJE at most 0.60 of the input's, {limit:.4f}; acceleration error "
+            f"below every filter's, {lowest:.3f}; lag within one frame): met by "
+            + (", ".join(met) if met else "no row") + ".")
 
 
 def figure(table, path):

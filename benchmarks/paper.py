@@ -384,7 +384,7 @@ def skeleton_experiments(data, cfg, log):
     occlusion = {name: _occlusion_reduction(yte, Xte, preds[name]) for name in ("RFR", "RFRCT", "RFRCT (out-of-fold)")}
     return {
         "msJE": msje, "timing": timing, "tuning": tuned, "occlusion_reduction": occlusion,
-        "_preds": preds, "_models": {"RFR": rfr, "RFRC": rfrc},
+        "_preds": preds, "_models": {"RFR": rfr, "RFRC": rfrc, "RFRC (skpose defaults)": default_rfrc},
     }
 
 
