@@ -267,7 +267,8 @@ class TrackerLengths(RunningLengths):
         seen = np.isfinite(observed)
         value = np.where(seen, observed, 0.0)
         total, count = (value, seen.astype(np.float64)) if state is None else (state[0] + value, state[1] + seen)
-        target = np.where(count > 0, total / np.maximum(count, 1.0) * self.ratios, bone_lengths(positions, self.skeleton))
+        mean = total / np.maximum(count, 1.0)
+        target = np.where(count > 0, mean * self.ratios, bone_lengths(positions, self.skeleton))
         return project_to_lengths(positions, target, self.skeleton).reshape(rows.shape), (total, count)
 
     def project_sequence(self, rows, observed=None):
