@@ -25,7 +25,10 @@ paper.py) and that model with the Kinect SDK's Holt filter on its output
 frame). Its Holt parameters are tuned by the same rule on held-out training
 golfers (3 folds by person: the model is fitted on the others and its causal
 output on the held-out people filtered by every grid point), because a
-model's output on its own training rows is far better than on new people.
+model's output on its own training rows is far better than on new people:
+once for the smoother as tuned (no worse than it alone), and once with the
+smoother's grid and the filter's tuned together (no worse than the best
+smoother alone; a smoother without the filter may win).
 """
 
 from __future__ import annotations
@@ -87,41 +90,76 @@ def _frontier(base, Xtr, ytr, gtr, Xte, yte, gte, accuracy, unit, bounds=None):
     return out
 
 
-def _smoothest(make_filter, grid, rows, truth, groups):
-    """Filter parameters of lowest acceleration error among those that cost no msJE.
+def _scored(make_filter, grid, rows, truth, groups):
+    """(msJE, acceleration error, params) of every grid point of the filter on ``rows``.
 
-    ``rows`` are what the filter smooths (skeleton rows: positions, then the
-    input's confidences). A grid point is kept when its msJE is no worse than
-    the unfiltered rows'; of those, the one of lowest acceleration error wins
-    (when none is kept, the one of lowest msJE). On the raw input this is the
-    filter of lowest msJE: stronger smoothing costs accuracy there.
+    ``rows`` are what the filter smooths: skeleton rows, positions then the
+    input's confidences.
+    """
+    out = []
+    for params in ParameterGrid(grid):
+        pred = make_filter(**params).fit(rows).predict(rows, groups=groups)
+        out.append((mean_sum_joint_error(truth, pred), acceleration_error(truth, pred, groups=groups), params))
+    return out
+
+
+def _smoothest(scored, reference):
+    """The scored point of lowest acceleration error among those of msJE at most ``reference``.
+
+    When none is kept, the point of lowest msJE.
+    """
+    kept = [s for s in scored if s[0] <= reference]
+    return min(kept, key=lambda s: s[1]) if kept else min(scored, key=lambda s: s[0])
+
+
+def _smoothest_filter(make_filter, grid, rows, truth, groups):
+    """Filter parameters that cost no msJE against the unfiltered rows, of lowest acceleration error.
+
+    On the raw input this is the filter of lowest msJE: stronger smoothing
+    costs accuracy there.
     """
     reference = mean_sum_joint_error(truth, rows[:, : truth.shape[1]])
-    scored = []
-    for p in ParameterGrid(grid):
-        out = make_filter(**p).fit(rows).predict(rows, groups=groups)
-        scored.append((mean_sum_joint_error(truth, out), acceleration_error(truth, out, groups=groups), p))
-    kept = [s for s in scored if s[0] <= reference]
-    return (min(kept, key=lambda s: s[1]) if kept else min(scored, key=lambda s: s[0]))[2]
+    return _smoothest(_scored(make_filter, grid, rows, truth, groups), reference)[2]
 
 
-def _smoothest_on_model(make_model, make_filter, grid, X, y, groups, subjects, n_folds=3):
-    """:func:`_smoothest` on the model's causal output for held-out people.
+def _pair_scores(make_base, smoother_points, make_filter, filter_grid, X, y, groups, subjects, n_folds=3):
+    """(msJE, acceleration error, (smoother params, filter params or None)) on held-out people.
 
-    For each fold by person the model is fitted on the others and predicts the
-    held-out people; the filter is chosen on those outputs, not on the model's
-    output for its own training rows, which is far better than on new people.
+    For each fold by person the base model is fitted on the others (once) and
+    every smoother point predicts the held-out people; every filter grid point
+    then filters each of those outputs. A smoother alone has filter None.
     """
     from sklearn.model_selection import GroupKFold
 
-    outputs, truths, seqs = [], [], []
+    outputs, truths, seqs, confs = [[] for _ in smoother_points], [], [], []
     for fit_rows, val_rows in GroupKFold(n_splits=n_folds).split(X, y, subjects):
-        model = make_model().fit(X[fit_rows], y[fit_rows], groups=groups[fit_rows])
-        pred = model.predict(X[val_rows], groups=groups[val_rows])
-        outputs.append(np.hstack([pred, X[val_rows, pred.shape[1]:]]))
+        base = make_base().fit(X[fit_rows], y[fit_rows])
+        for k, params in enumerate(smoother_points):
+            smoother = TemporalSmoother(FrozenEstimator(base), **params).fit(X[fit_rows], y[fit_rows],
+                                                                            groups=groups[fit_rows])
+            outputs[k].append(smoother.predict(X[val_rows], groups=groups[val_rows]))
         truths.append(y[val_rows])
         seqs.append(groups[val_rows])
-    return _smoothest(make_filter, grid, np.vstack(outputs), np.vstack(truths), np.concatenate(seqs))
+        confs.append(X[val_rows, y.shape[1]:])
+    truth, seq, conf = np.vstack(truths), np.concatenate(seqs), np.vstack(confs)
+    scored = []
+    for params, parts in zip(smoother_points, outputs):
+        pred = np.vstack(parts)
+        scored.append((mean_sum_joint_error(truth, pred), acceleration_error(truth, pred, groups=seq), (params, None)))
+        scored += [(m, a, (params, f)) for m, a, f in _scored(make_filter, filter_grid, np.hstack([pred, conf]),
+                                                               truth, seq)]
+    return scored
+
+
+def _smoothest_pair(scored, smoother=None):
+    """The pair of lowest acceleration error that costs no msJE against the best smoother alone.
+
+    With ``smoother`` only its pairs compete, against it alone.
+    """
+    if smoother is not None:
+        scored = [s for s in scored if s[2][0] == smoother]
+    reference = min(s[0] for s in scored if s[2][1] is None)
+    return _smoothest(scored, reference)[2]
 
 
 def _tuned_smoother(tune, make_base, base, X, y, groups, grid, subjects, bounds=None):
@@ -158,7 +196,7 @@ def skeleton_table(data, cfg, log, tune, models=None, preds=None, tuning=None):
     offline = TemporalSmoother(FrozenEstimator(models["RFR"]), mode="offline", **chosen["RFRT (paper prior)"])
     row("RFRT offline", offline.fit(Xtr, ytr, groups=gtr).predict(Xte, groups=gte))
     for name, make, grid in (("One Euro", OneEuroFilter, ONE_EURO_GRID), ("Holt", HoltFilter, HOLT_GRID)):
-        params = _smoothest(make, grid, Xtr, ytr, gtr)
+        params = _smoothest_filter(make, grid, Xtr, ytr, gtr)
         chosen[f"{name} (tuned)"] = params
         log(f"lag       {name}: chose {params}")
         row(f"{name} (tuned, on ST)", make(**params).fit(Xtr).predict(Xte, groups=gte))
@@ -185,13 +223,19 @@ def _default_rows(cfg, log, tune, c, models, tuning, row, chosen):
     smoother = TemporalSmoother(FrozenEstimator(fitted), **params).fit(Xtr, ytr, groups=gtr)
     row(name, smoother.predict(Xte, groups=gte))
     start = time.perf_counter()
-    holt = _smoothest_on_model(lambda: TemporalSmoother(cascade(), **params), HoltFilter, HOLT_GRID,
-                               Xtr, ytr, gtr, c.subject_train)
-    label = "RFRCT (skpose defaults) + Holt"
-    chosen[label] = holt
-    log(f"lag       {label}: chose {holt} ({time.perf_counter() - start:.0f} s)")
-    filtered = HoltFilter(estimator=FrozenEstimator(smoother), **holt).fit(Xtr, ytr, groups=gtr)
-    row(label, filtered.predict(Xte, groups=gte))
+    points = list(ParameterGrid(cfg["skeleton_grid"]))
+    points += [] if params in points else [params]
+    scored = _pair_scores(cascade, points, HoltFilter, HOLT_GRID, Xtr, ytr, gtr, c.subject_train)
+    log(f"lag       {name} + Holt: {len(scored)} pairs on held-out golfers ({time.perf_counter() - start:.0f} s)")
+    # the filter for the model as tuned, then the smoother and the filter tuned together
+    for label, pair in ((f"{name} + Holt", _smoothest_pair(scored, params)),
+                        (f"{name} + Holt, tuned together", _smoothest_pair(scored))):
+        chosen[label] = {"smoother": pair[0], "Holt": pair[1]}
+        log(f"lag       {label}: chose {chosen[label]}")
+        model = TemporalSmoother(FrozenEstimator(fitted), **pair[0]).fit(Xtr, ytr, groups=gtr)
+        if pair[1] is not None:
+            model = HoltFilter(estimator=FrozenEstimator(model), **pair[1]).fit(Xtr, ytr, groups=gtr)
+        row(label, model.predict(Xte, groups=gte))
 
 
 def tag_table(data, cfg, log, tune, preds=None):
