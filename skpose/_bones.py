@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._offset import known_mean
 from ._reduce import row_sum
 from ._skeleton import get_skeleton
 
@@ -274,10 +275,8 @@ class TrackerLengths(RunningLengths):
     def project_sequence(self, rows, observed=None):
         """A whole sequence's flat rows onto its mean input lengths, rescaled (for offline use)."""
         positions = rows.reshape(len(rows), self.skeleton.n_joints, 3)
-        seen = np.isfinite(observed)
-        mean = np.where(seen, observed, 0.0).sum(axis=0) / np.maximum(seen.sum(axis=0), 1)
         own = bone_lengths(positions, self.skeleton).mean(axis=0)
-        target = np.where(seen.any(axis=0), mean * self.ratios, own)
+        target = np.where(np.isfinite(observed).any(axis=0), known_mean(observed) * self.ratios, own)
         return project_to_lengths(positions, target, self.skeleton).reshape(rows.shape)
 
 

@@ -23,6 +23,8 @@ ESTIMATORS = {
     "rfrt": "forest + temporal consistency, streamed frame by frame (TemporalSmoother)",
     "rfrct": "cascade + temporal consistency (TemporalSmoother of a CascadeRegressor)",
 }
+# the correctors that are sequence models: they take groups, and they can hold bone lengths
+TEMPORAL = ("rfrt", "rfrct")
 
 
 class CommandError(Exception):
@@ -140,7 +142,7 @@ def build_models(kind, *, skeleton="kinect20", tags=False, n_estimators=50, rand
     """The unfitted corrector named ``kind`` (:data:`ESTIMATORS`) and, with ``tags``, its tagger."""
     from . import CascadeRegressor, OffsetForestRegressor, TemporalSmoother, baselines
 
-    temporal = kind in ("rfrt", "rfrct")
+    temporal = kind in TEMPORAL
     if bone_lengths != "free" and not temporal:
         raise ValueError(f"bone lengths are held by the temporal correctors (rfrt, rfrct), not by {kind}.")
 
@@ -165,7 +167,7 @@ def fit_models(kind, X, y, tags, groups, *, skeleton, n_estimators=50, random_st
     sequence = {"groups": groups} if kind in ("rfrc", "rfrt", "rfrct") else {}
     corrector.fit(X, y, **sequence)
     if tagger is not None:
-        tagger.fit(X, tags, **({"groups": groups} if kind in ("rfrt", "rfrct") else {}))
+        tagger.fit(X, tags, **({"groups": groups} if kind in TEMPORAL else {}))
     return corrector, tagger
 
 
@@ -176,7 +178,7 @@ def _fit(args, out):
     if (args.data is None) == (args.generated is None):
         raise _Usage("give training data (DATA.npz) or --generated N, not both" if args.data else
                      "give training data (DATA.npz) or --generated N")  # fmt: skip
-    if args.bone_lengths != "free" and args.estimator not in ("rfrt", "rfrct"):
+    if args.bone_lengths != "free" and args.estimator not in TEMPORAL:
         raise _Usage(f"--bone-lengths {args.bone_lengths} needs a temporal corrector (--estimator rfrt or rfrct)")
     folder = Path(args.model).resolve().parent
     if not folder.is_dir():
